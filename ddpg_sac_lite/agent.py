@@ -1,0 +1,96 @@
+"""What DDPG, twin DDPG and SAC share: critics and their targets, the optimizers, and the shape of one update.
+
+An update is always: fit the critics to a target (eq. 2 or 10), improve the actor against the frozen critics
+(eq. 4 or 13), then let the target networks follow (eq. 5). Subclasses supply the target and the actor loss.
+"""
+from __future__ import annotations
+
+import contextlib
+import copy
+
+import torch
+
+from .buffer import Batch
+from .config import Config
+from .losses import bellman_loss, soft_update
+from .networks import CriticEnsemble, frozen
+
+
+class OffPolicyAgent(torch.nn.Module):
+    critic_loss_scale = 1.0
+    """Eq. (2) is a plain mean square; SAC's eq. (7) halves it."""
+
+    def __init__(self, config: Config, obs_dim: int, act_dim: int, actor: torch.nn.Module):
+        super().__init__()
+        self.config, self.obs_dim, self.act_dim = config, obs_dim, act_dim
+        self.actor = actor
+        self.critic = CriticEnsemble(obs_dim, act_dim, config.hidden_sizes, config.n_critics)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)  # starts as an exact copy
+        self.actor_optimizer = self._adam(self.actor.parameters(), config.actor_lr, config.actor_weight_decay)
+        self.critic_optimizer = self._adam(self.critic.parameters(), config.critic_lr, config.critic_weight_decay)
+
+    @staticmethod
+    def _adam(params, lr: float, weight_decay: float) -> torch.optim.Adam:
+        params = list(params)
+        # the fused kernel does all parameters in one pass; it exists for CPU and CUDA tensors
+        return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=True)
+
+    # ---- to be supplied by each algorithm ----
+    def td_target(self, batch: Batch) -> torch.Tensor:
+        raise NotImplementedError
+
+    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, dict]:
+        raise NotImplementedError
+
+    def target_pairs(self) -> list[tuple[torch.nn.Module, torch.nn.Module]]:
+        """(target, online) network pairs moved by the soft update."""
+        return [(self.critic_target, self.critic)]
+
+    def explore(self, obs: torch.Tensor) -> torch.Tensor:
+        """The behaviour policy's action in [-1, 1]^D for one observation."""
+        raise NotImplementedError
+
+    def reset_noise(self) -> None:
+        """Called at each episode start; the DDPG family restarts its noise process here."""
+
+    def act(self, obs: torch.Tensor) -> torch.Tensor:
+        """The test-time (deterministic) action in [-1, 1]^D."""
+        return self.actor(obs)
+
+    # ---- the shared update ----
+    def autocast(self):
+        if self.config.precision != "bf16":
+            return contextlib.nullcontext()
+        return torch.autocast(device_type=next(self.parameters()).device.type, dtype=torch.bfloat16)
+
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        """One gradient step of critics and actor and one soft update. Returns detached tensors (no host sync)."""
+        with self.autocast():
+            with torch.no_grad():
+                y = self.td_target(batch)
+            q = self.critic(batch.obs, batch.action)
+            critic_loss = self.critic_loss_scale * bellman_loss(q.float(), y.float())
+        self._step(self.critic_optimizer, critic_loss)
+
+        with self.autocast(), frozen(self.critic):
+            actor_loss, info = self.actor_loss(batch.obs)
+        self._step(self.actor_optimizer, actor_loss)
+        self.after_actor_step(info)
+
+        for target, online in self.target_pairs():
+            soft_update(target, online, self.config.tau)
+        return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach(),
+                "q_mean": q.detach().float().mean(), **{k: v.detach() for k, v in info.items()}}
+
+    def after_actor_step(self, info: dict) -> None:
+        """Hook for SAC's temperature step."""
+
+    @staticmethod
+    def _step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+
+    def value_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """The critics' estimate that the targets use: the minimum over critics (one critic: Q1)."""
+        return self.critic(obs, action).min(dim=0).values

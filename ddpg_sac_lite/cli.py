@@ -1,0 +1,159 @@
+"""Command line: python -m ddpg_sac_lite {train, evaluate, plot, reproduce} --help."""
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from .config import ALGOS, PRESETS, ConfigError, make_config, parse_overrides
+from .envs import EnvError
+from .train import CheckpointError, TrainingDiverged
+
+
+def _train_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--algo", required=True, choices=ALGOS, help="ddpg, twin-ddpg (clipped double-Q) or sac")
+    p.add_argument("--env", default="Walker2d-v4", help="gymnasium id with a Box action space (default Walker2d-v4)")
+    p.add_argument("--preset", default="paper", choices=sorted(PRESETS),
+                   help="paper: Table 1 of the paper; quick: small networks for Pendulum-v1 (default paper)")
+    p.add_argument("--steps", type=int, help="total environment steps (overrides the preset's total_steps)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--run-dir", help="directory for config.json, progress.csv and checkpoints (optional)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override any Config field, repeatable: --set tau=0.005 --set hidden_sizes=256,256")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run in --run-dir from its last checkpoint (a finished run is left as it is)")
+    p.add_argument("--device", default=None, choices=["auto", "cpu", "cuda"], help="training device (default cpu)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m ddpg_sac_lite", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    _train_args(sub.add_parser("train", help="train one agent"))
+    ev = sub.add_parser("evaluate", help="evaluate a run's deterministic policy")
+    ev.add_argument("run_dir")
+    ev.add_argument("--episodes", type=int, default=10)
+    ev.add_argument("--seed", type=int, default=12345, help="seed of the first test episode")
+    pl = sub.add_parser("plot", help="plot learning curves of one or more runs (mean and 95%% CI per algorithm)")
+    pl.add_argument("run_dirs", nargs="+")
+    pl.add_argument("--out", required=True, help="output image, e.g. curves.png")
+    rp = sub.add_parser("reproduce", help="the paper's comparison: every algorithm x seed, resumable")
+    rp.add_argument("--out", default="results/walker2d-v4")
+    rp.add_argument("--env", default="Walker2d-v4")
+    rp.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
+    rp.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    rp.add_argument("--steps", type=int, default=1_000_000)
+    rp.add_argument("--jobs", type=int, default=2, help="runs in parallel, one thread each")
+    rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE")
+    rp.add_argument("--status", action="store_true", help="print the table of run states and exit")
+    return parser
+
+
+def cmd_train(args) -> int:
+    from .train import train
+    overrides = parse_overrides(args.overrides)
+    overrides["seed"] = args.seed
+    if args.steps is not None:
+        overrides["total_steps"] = args.steps
+    if args.device is not None:
+        overrides["device"] = args.device
+    config = make_config(args.algo, args.env, args.preset, **overrides)
+    agent, history = train(config, run_dir=args.run_dir, resume=args.resume, progress_bar=not args.no_progress)
+    if len(history):
+        last = history.iloc[-1]
+        print(f"done: {int(last['step'])} steps, test return {last['test_return']:.1f} "
+              f"± {last['test_return_std']:.1f}" + (f", run dir {args.run_dir}" if args.run_dir else ""))
+    return 0
+
+
+def cmd_evaluate(args) -> int:
+    from .config import Config
+    from .envs import make_env
+    from .evaluate import evaluate
+    from .train import load_agent, load_run
+    meta, _ = load_run(args.run_dir)
+    agent = load_agent(args.run_dir)
+    result = evaluate(agent, make_env(meta["config"]["env_id"]), args.episodes, args.seed,
+                      gamma=Config.from_dict(meta["config"]).gamma)
+    print(f"{args.run_dir}: test return {result['test_return']:.1f} ± {result['test_return_std']:.1f} "
+          f"over {args.episodes} episodes; critic estimate {result['q_pred']:.1f} vs Monte Carlo return "
+          f"{result['mc_return']:.1f}")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from .plotting import plot_runs
+    plot_runs(args.run_dirs, out=args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def run_status(run_dir: Path, total_steps: int) -> dict:
+    import pandas as pd
+    if not (run_dir / "progress.csv").exists():
+        return {"state": "missing", "step": 0, "test_return": float("nan"), "eta_h": float("nan")}
+    progress = pd.read_csv(run_dir / "progress.csv")
+    step = int(progress["step"].iloc[-1]) if len(progress) else 0
+    finished = (run_dir / "actor.pt").exists() and step >= total_steps
+    rate = step / progress["wall_time_s"].iloc[-1] if len(progress) and progress["wall_time_s"].iloc[-1] > 0 else 0
+    return {"state": "finished" if finished else "partial", "step": step,
+            "test_return": float(progress["test_return"].iloc[-1]) if len(progress) else float("nan"),
+            "eta_h": 0.0 if finished else ((total_steps - step) / rate / 3600 if rate else float("nan"))}
+
+
+def print_status(runs: list[tuple[str, int, Path]], total_steps: int) -> list[dict]:
+    rows = []
+    print(f"{'algo':10} {'seed':>4} {'state':9} {'steps':>9} {'test return':>11} {'ETA h':>6}")
+    for algo, seed, d in runs:
+        s = run_status(d, total_steps)
+        rows.append({"algo": algo, "seed": seed, **s})
+        print(f"{algo:10} {seed:>4} {s['state']:9} {s['step']:>9} {s['test_return']:>11.1f} {s['eta_h']:>6.1f}")
+    return rows
+
+
+def cmd_reproduce(args) -> int:
+    out = Path(args.out)
+    runs = [(algo, seed, out / algo / f"seed{seed}") for algo in args.algos for seed in args.seeds]
+    for pair in args.overrides:  # fail before starting anything
+        parse_overrides([pair])
+    rows = print_status(runs, args.steps)
+    if args.status:
+        return 0
+    todo = [(a, s, d) for (a, s, d), r in zip(runs, rows) if r["state"] != "finished"]
+    running: list[tuple[subprocess.Popen, str]] = []
+    failures = 0
+    while todo or running:
+        while todo and len(running) < args.jobs:
+            algo, seed, d = todo.pop(0)
+            cmd = [sys.executable, "-m", "ddpg_sac_lite", "train", "--algo", algo, "--env", args.env,
+                   "--preset", "paper", "--steps", str(args.steps), "--seed", str(seed), "--run-dir", str(d),
+                   "--resume", "--no-progress", "--set", "threads=1"]
+            for pair in args.overrides:
+                cmd += ["--set", pair]
+            d.mkdir(parents=True, exist_ok=True)
+            log = open(d / "train.log", "a")
+            print(f"start {algo} seed {seed}: {' '.join(cmd)}", flush=True)
+            running.append((subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), f"{algo} seed {seed}"))
+        time.sleep(5)
+        for proc, name in list(running):
+            if proc.poll() is not None:
+                running.remove((proc, name))
+                failures += proc.returncode != 0
+                print(f"{name}: exit {proc.returncode}", flush=True)
+    print_status(runs, args.steps)
+    return 1 if failures else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return {"train": cmd_train, "evaluate": cmd_evaluate, "plot": cmd_plot,
+                "reproduce": cmd_reproduce}[args.command](args)
+    except (ConfigError, EnvError, CheckpointError, TrainingDiverged) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted; resume with --resume", file=sys.stderr)
+        return 130

@@ -1,0 +1,221 @@
+"""Hyperparameters of one run: a dataclass, the named presets (plain data) and validation."""
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, fields
+
+ALGOS = ("ddpg", "twin-ddpg", "sac")
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot run; the message names the problem and the fix."""
+
+
+@dataclass
+class Config:
+    """Everything that defines a run. Field names follow the paper's symbols where it has one."""
+
+    algo: str = "sac"
+    """Which algorithm: 'ddpg', 'twin-ddpg' (DDPG with clipped double-Q) or 'sac'."""
+    env_id: str = "Walker2d-v4"
+    """A gymnasium environment id with a continuous (Box) action space."""
+    total_steps: int = 1_000_000
+    """Environment steps to train for."""
+    seed: int = 0
+    """Seeds the networks, the replay sampling, the noise and the environment."""
+    warmup_steps: int = 4096
+    """Uniformly random actions for this many first steps, before the policy acts."""
+    update_every: int = 4
+    """One gradient update every this many environment steps (after warm-up)."""
+    batch_size: int = 256
+    """N, the transitions sampled from the replay buffer per update."""
+    buffer_size: int = 100_000
+    """Capacity of the replay buffer R; the oldest transitions are overwritten first."""
+    eval_every: int = 10_000
+    """Evaluate the deterministic policy and write a progress row every this many steps."""
+    eval_episodes: int = 10
+    """Deterministic test episodes per evaluation."""
+    checkpoint_every: int = 20_000
+    """Write a checkpoint at the first episode end after this many steps since the last one."""
+    gamma: float = 0.99
+    """Discount factor gamma."""
+    tau: float = 5e-3
+    """Soft-update rate of the target networks, eq. (5); must lie in (0, 1]."""
+    actor_lr: float = 3e-4
+    """Adam learning rate of the actor."""
+    critic_lr: float = 3e-4
+    """Adam learning rate of the critics."""
+    actor_weight_decay: float = 1e-9
+    """L2 penalty (Adam's weight_decay) on the actor."""
+    critic_weight_decay: float = 1e-9
+    """L2 penalty (Adam's weight_decay) on the critics."""
+    hidden_sizes: tuple = (256, 256)
+    """Hidden layer widths, shared by actor and critics."""
+    n_critics: int = 2
+    """Number of critics; targets and (optionally) the actor use their minimum."""
+    actor_q: str = "min"
+    """DDPG family: train the actor on 'min' of the critics (the paper's twin DDPG) or on 'q1' (TD3)."""
+    noise: str = "ou"
+    """DDPG family exploration noise, eq. (1): 'ou' (Ornstein-Uhlenbeck), 'gaussian' or 'none'."""
+    noise_theta: float = 0.15
+    """OU mean-reversion rate theta."""
+    noise_sigma: float = 0.2
+    """OU (or Gaussian) scale sigma, in policy units where actions lie in [-1, 1]."""
+    noise_dt: float = 1e-2
+    """OU time step dt."""
+    alpha: float = 0.5
+    """SAC temperature alpha, eq. (6); the initial value when autotune_alpha is on."""
+    autotune_alpha: bool = False
+    """SAC: learn alpha so that the policy entropy tracks target_entropy (Haarnoja et al. 2018b)."""
+    alpha_lr: float = 3e-4
+    """Adam learning rate of log(alpha) when autotune_alpha is on."""
+    target_entropy: float | None = None
+    """Entropy target of the learned alpha; None means -|A|, minus the action dimension."""
+    log_std_min: float = -10.0
+    """Lower clamp of the SAC policy's log sigma (appendix A)."""
+    log_std_max: float = 10.0
+    """Upper clamp of the SAC policy's log sigma (appendix A)."""
+    precision: str = "fp32"
+    """'fp32', or 'bf16' to run network matmuls under CPU/CUDA autocast in bfloat16."""
+    device: str = "cpu"
+    """'cpu', 'cuda' or 'auto' (cuda when available)."""
+    threads: int = 1
+    """torch intra-op threads on the CPU."""
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["hidden_sizes"] = list(self.hidden_sizes)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Config":
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ConfigError(f"unknown config field(s) {unknown}; known fields: {sorted(names)}")
+        d = dict(d)
+        if "hidden_sizes" in d:
+            d["hidden_sizes"] = tuple(int(h) for h in d["hidden_sizes"])
+        return cls(**d)
+
+    def replace(self, **changes) -> "Config":
+        return Config.from_dict({**self.to_dict(), **changes})
+
+    def validate(self) -> "Config":
+        """Raise ConfigError on any value that cannot run; return self."""
+        checks = [
+            (self.algo in ALGOS, f"algo={self.algo!r} is unknown; choose one of {', '.join(ALGOS)}"),
+            (self.total_steps > 0, "total_steps must be positive"),
+            (self.warmup_steps >= 0, "warmup_steps must be >= 0"),
+            (self.update_every >= 1, "update_every must be >= 1"),
+            (self.batch_size >= 1, "batch_size must be >= 1"),
+            (self.buffer_size >= self.batch_size,
+             f"batch_size={self.batch_size} is larger than buffer_size={self.buffer_size}; "
+             "lower batch_size or raise buffer_size"),
+            (self.eval_every >= 1, "eval_every must be >= 1"),
+            (self.eval_episodes >= 1, "eval_episodes must be >= 1"),
+            (self.checkpoint_every >= 1, "checkpoint_every must be >= 1"),
+            (0.0 <= self.gamma < 1.0, f"gamma={self.gamma} must lie in [0, 1)"),
+            (0.0 < self.tau <= 1.0, f"tau={self.tau} must lie in (0, 1]: 1 copies the online network, "
+                                    "small values (1e-3) make the target lag"),
+            (self.actor_lr > 0, f"actor_lr={self.actor_lr} must be positive"),
+            (self.critic_lr > 0, f"critic_lr={self.critic_lr} must be positive"),
+            (self.alpha_lr > 0, f"alpha_lr={self.alpha_lr} must be positive"),
+            (self.actor_weight_decay >= 0, "actor_weight_decay must be >= 0"),
+            (self.critic_weight_decay >= 0, "critic_weight_decay must be >= 0"),
+            (len(self.hidden_sizes) >= 1 and all(h >= 1 for h in self.hidden_sizes),
+             f"hidden_sizes={self.hidden_sizes} needs one or more positive widths, e.g. 256,256"),
+            (self.n_critics >= 1, "n_critics must be >= 1"),
+            (self.actor_q in ("min", "q1"), f"actor_q={self.actor_q!r}: choose 'min' or 'q1'"),
+            (self.noise in ("ou", "gaussian", "none"), f"noise={self.noise!r}: choose 'ou', 'gaussian' or 'none'"),
+            (self.noise_theta > 0 and self.noise_dt > 0 and self.noise_sigma >= 0,
+             "noise_theta and noise_dt must be positive and noise_sigma >= 0"),
+            (self.alpha >= 0, f"alpha={self.alpha} must be >= 0"),
+            (not self.autotune_alpha or self.alpha > 0, "autotune_alpha needs a positive initial alpha"),
+            (self.log_std_min < self.log_std_max, "log_std_min must be below log_std_max"),
+            (self.precision in ("fp32", "bf16"), f"precision={self.precision!r}: choose 'fp32' or 'bf16'"),
+            (self.device in ("cpu", "cuda", "auto"), f"device={self.device!r}: choose 'cpu', 'cuda' or 'auto'"),
+            (self.threads >= 1, "threads must be >= 1"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ConfigError(message)
+        return self
+
+
+# ---- presets: plain data, any field can be overridden ---------------------------------------------------------
+_PAPER_COMMON = dict(gamma=0.99, buffer_size=100_000, batch_size=256, warmup_steps=4096, update_every=4,
+                     eval_every=10_000, eval_episodes=10, total_steps=1_000_000)
+_PAPER_DDPG = dict(_PAPER_COMMON, hidden_sizes=(400, 300), tau=1e-3, actor_lr=1e-4, critic_lr=1e-3,
+                   actor_weight_decay=1e-9, critic_weight_decay=1e-2, noise="ou", noise_theta=0.15, noise_sigma=0.2)
+# Small and quick: Pendulum-v1 and the reader-budget notebook demos; one update per step.
+_QUICK_COMMON = dict(hidden_sizes=(64, 64), buffer_size=50_000, batch_size=128, warmup_steps=1000, update_every=1,
+                     eval_every=1000, eval_episodes=5, checkpoint_every=2000, total_steps=10_000,
+                     actor_lr=1e-3, critic_lr=1e-3, actor_weight_decay=0.0, critic_weight_decay=0.0, tau=5e-3)
+
+PRESETS: dict[str, dict[str, dict]] = {
+    "paper": {  # Table 1 of the paper, plus its code's warm-up and update cadence
+        "ddpg": dict(_PAPER_DDPG, n_critics=1),
+        "twin-ddpg": dict(_PAPER_DDPG, n_critics=2, actor_q="min"),
+        "sac": dict(_PAPER_COMMON, hidden_sizes=(256, 256), tau=5e-3, actor_lr=3e-4, critic_lr=3e-4,
+                    actor_weight_decay=1e-9, critic_weight_decay=1e-9, alpha=0.5, n_critics=2,
+                    log_std_min=-10.0, log_std_max=10.0),
+    },
+    "quick": {
+        "ddpg": dict(_QUICK_COMMON, n_critics=1, noise="gaussian", noise_sigma=0.1),
+        "twin-ddpg": dict(_QUICK_COMMON, n_critics=2, noise="gaussian", noise_sigma=0.1),
+        "sac": dict(_QUICK_COMMON, n_critics=2, alpha=0.2, autotune_alpha=True, log_std_min=-5.0, log_std_max=2.0),
+    },
+}
+
+
+def make_config(algo: str, env_id: str = "Walker2d-v4", preset: str = "paper", **overrides) -> Config:
+    """The preset's values for `algo`, then `overrides`, validated."""
+    if algo not in ALGOS:
+        raise ConfigError(f"unknown algorithm {algo!r}; choose one of {', '.join(ALGOS)}")
+    if preset not in PRESETS:
+        raise ConfigError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+    values = {**PRESETS[preset][algo], **overrides, "algo": algo, "env_id": env_id}
+    return Config.from_dict(values).validate()
+
+
+def parse_overrides(pairs: list[str]) -> dict:
+    """Parse CLI 'field=value' strings into typed values, using the dataclass defaults' types."""
+    types = {f.name: f for f in fields(Config)}
+    out = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise ConfigError(f"--set {pair!r} is not of the form field=value, e.g. --set tau=0.005")
+        name, raw = pair.split("=", 1)
+        name = name.strip()
+        if name not in types:
+            raise ConfigError(f"--set {name}: unknown field; known fields: {', '.join(sorted(types))}")
+        default = types[name].default
+        try:
+            if name == "hidden_sizes":
+                value = tuple(int(v) for v in raw.replace("-", ",").split(",") if v)
+            elif name == "target_entropy":
+                value = None if raw.lower() in ("none", "") else float(raw)
+            elif isinstance(default, bool):
+                if raw.lower() not in ("true", "false", "1", "0"):
+                    raise ValueError
+                value = raw.lower() in ("true", "1")
+            elif isinstance(default, int):
+                value = int(float(raw)) if float(raw).is_integer() else int(raw)
+            elif isinstance(default, float):
+                value = float(raw)
+            else:
+                value = raw
+        except ValueError:
+            raise ConfigError(f"--set {name}={raw!r}: expected a value of type "
+                              f"{type(default).__name__ if default is not None else 'float'}") from None
+        out[name] = value
+    return out
+
+
+def config_json(config: Config) -> str:
+    return json.dumps(config.to_dict(), indent=2, sort_keys=True)
+
+
+__all__ = ["ALGOS", "Config", "ConfigError", "PRESETS", "make_config", "parse_overrides"]

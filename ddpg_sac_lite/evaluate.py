@@ -1,0 +1,80 @@
+"""Test-time evaluation: the deterministic policy (no noise, SAC's mean action), and the critic's accuracy."""
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from .envs import ActionScaler
+
+TAIL_MARGIN = 500
+"""The last steps before a time-limit cut, whose Monte Carlo return is cut short, are left out of mc_return: 500
+for Walker2d's 1000-step episodes (gamma^500 < 0.7% for gamma = 0.99); at most half of a shorter episode."""
+
+
+def discounted_returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
+    """G_t = sum_k gamma^k r_{t+k} for every t of one episode."""
+    g, out = 0.0, np.empty(len(rewards))
+    for t in range(len(rewards) - 1, -1, -1):
+        g = rewards[t] + gamma * g
+        out[t] = g
+    return out
+
+
+@torch.no_grad()
+def evaluate(agent, env, episodes: int, seed: int, gamma: float | None = None) -> dict:
+    """Run `episodes` deterministic episodes, env seeds seed, seed+1, ...
+
+    Returns the mean and std of the undiscounted returns and, when gamma is given, the critic's mean estimate
+    q_pred = min_i Q_i(s_t, mu(s_t)) and the mean discounted Monte Carlo return mc_return over the same states
+    (states within TAIL_MARGIN steps of a time-limit truncation are left out: their return is cut short).
+    """
+    device = next(agent.parameters()).device
+    scaler = ActionScaler(env.action_space)
+    returns, q_pred, mc = [], [], []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        done, rewards, qs = False, [], []
+        truncated = False
+        while not done:
+            o = torch.as_tensor(obs, dtype=torch.float32, device=device).unsqueeze(0)
+            a = agent.act(o)
+            if gamma is not None:
+                qs.append(agent.value_estimate(o, a))
+            obs, r, terminated, truncated, _ = env.step(scaler.to_env(a.squeeze(0).cpu().numpy()))
+            rewards.append(float(r))
+            done = terminated or truncated
+        returns.append(sum(rewards))
+        if gamma is not None:
+            keep = len(rewards) - (min(TAIL_MARGIN, len(rewards) // 2) if truncated else 0)
+            if keep > 0:
+                q_pred.append(torch.cat(qs[:keep]).cpu().numpy())
+                mc.append(discounted_returns(np.array(rewards), gamma)[:keep])
+    out = {"test_return": float(np.mean(returns)), "test_return_std": float(np.std(returns))}
+    if gamma is not None:
+        out["q_pred"] = float(np.concatenate(q_pred).mean()) if q_pred else float("nan")
+        out["mc_return"] = float(np.concatenate(mc).mean()) if mc else float("nan")
+    return out
+
+
+@torch.no_grad()
+def render_frames(agent, env_id: str, n_frames: int = 6, every: int = 25, seed: int = 0) -> list[np.ndarray]:
+    """RGB frames of the deterministic policy, one every `every` steps (MuJoCo needs MUJOCO_GL=egl headless)."""
+    from .envs import make_env
+    env = make_env(env_id, render_mode="rgb_array")
+    scaler = ActionScaler(env.action_space)
+    obs, _ = env.reset(seed=seed)
+    frames, t = [], 0
+    device = next(agent.parameters()).device if agent is not None else "cpu"
+    while len(frames) < n_frames:
+        if t % every == 0:
+            frames.append(env.render())
+        if agent is None:
+            a = env.action_space.sample()
+        else:
+            a = scaler.to_env(agent.act(torch.as_tensor(obs, dtype=torch.float32, device=device)).cpu().numpy())
+        obs, _, terminated, truncated, _ = env.step(a)
+        t += 1
+        if terminated or truncated:
+            obs, _ = env.reset()
+    env.close()
+    return frames

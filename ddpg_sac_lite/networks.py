@@ -1,0 +1,106 @@
+"""Networks: an MLP, the deterministic actor of DDPG, the squashed Gaussian actor of SAC, and a critic ensemble.
+
+The critics of one agent are a single module holding stacked weights, so that n critics cost one batched matmul
+per layer instead of n small ones.
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+
+import torch
+from torch import nn
+
+from .losses import gaussian_log_prob, tanh_log_det_jacobian
+
+
+def mlp(sizes: list[int], out_activation: nn.Module | None = None) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2:
+            layers.append(nn.ReLU())
+    if out_activation is not None:
+        layers.append(out_activation)
+    return nn.Sequential(*layers)
+
+
+class DeterministicActor(nn.Module):
+    """mu_phi(s): a state to an action in [-1, 1]^D (tanh output)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple):
+        super().__init__()
+        self.net = mlp([obs_dim, *hidden, act_dim], nn.Tanh())
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs)
+
+
+class SquashedGaussianActor(nn.Module):
+    """pi_phi(a|s): u ~ N(mu(s), sigma(s)), a = tanh(u), eq. (14)-(16)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple, log_std_min: float, log_std_max: float):
+        super().__init__()
+        self.trunk = mlp([obs_dim, *hidden])
+        self.trunk.append(nn.ReLU())
+        self.head = nn.Linear(hidden[-1], 2 * act_dim)  # mean and log sigma from one matmul
+        self.log_std_min, self.log_std_max = log_std_min, log_std_max
+
+    def distribution_params(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        mean, log_std = self.head(self.trunk(obs)).chunk(2, dim=-1)
+        return mean, log_std.clamp(self.log_std_min, self.log_std_max)
+
+    def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """A reparameterized action a = f_phi(eps; s), eq. (12), and its log-likelihood log pi(a|s), eq. (17)."""
+        mean, log_std = self.distribution_params(obs)
+        eps = torch.randn_like(mean)
+        u = mean + log_std.exp() * eps                                   # eq. (15)
+        log_prob = gaussian_log_prob(eps, log_std) - tanh_log_det_jacobian(u)  # eq. (17)
+        return torch.tanh(u), log_prob                                    # eq. (16)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """The test-time action: the squashed mean."""
+        return torch.tanh(self.distribution_params(obs)[0])
+
+
+class CriticEnsemble(nn.Module):
+    """n critics Q_theta_i(s, a) as one module: weights stacked to shape (n, in, out), evaluated by baddbmm.
+
+    forward returns the n estimates stacked, shape (n, batch).
+    """
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple, n: int):
+        super().__init__()
+        sizes = [obs_dim + act_dim, *hidden, 1]
+        self.n = n
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
+            bound = 1.0 / math.sqrt(fan_in)  # nn.Linear's default initialisation, per critic
+            self.weights.append(nn.Parameter(torch.empty(n, fan_in, fan_out).uniform_(-bound, bound)))
+            self.biases.append(nn.Parameter(torch.empty(n, 1, fan_out).uniform_(-bound, bound)))
+
+    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        x = torch.cat([obs, act], dim=-1).expand(self.n, -1, -1)
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = torch.baddbmm(b, x, w)
+            if i < last:
+                x = torch.relu(x)
+        return x.squeeze(-1)
+
+
+@contextlib.contextmanager
+def frozen(module: nn.Module):
+    """Within this block the module's weights take no gradient: backward neither computes nor stores one for them.
+
+    Used for the critics during the actor step, where only the actor may change.
+    """
+    params = [p for p in module.parameters() if p.requires_grad]
+    for p in params:
+        p.requires_grad_(False)
+    try:
+        yield module
+    finally:
+        for p in params:
+            p.requires_grad_(True)

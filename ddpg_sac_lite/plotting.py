@@ -1,0 +1,63 @@
+"""Learning curves: the mean over seeds with a 95% bootstrap confidence interval, read from progress files."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+
+def bootstrap_ci(samples: np.ndarray, n_boot: int = 2000, level: float = 0.95, seed: int = 0):
+    """Mean over axis 0 and the percentile bootstrap interval of that mean, per column. samples: (seeds, points)."""
+    samples = np.asarray(samples, dtype=float)
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, samples.shape[0], size=(n_boot, samples.shape[0]))
+    means = np.nanmean(samples[idx], axis=1)
+    lo, hi = np.nanpercentile(means, [100 * (1 - level) / 2, 100 * (1 + level) / 2], axis=0)
+    return np.nanmean(samples, axis=0), lo, hi
+
+
+def aligned(histories: list[pd.DataFrame], column: str) -> tuple[np.ndarray, np.ndarray]:
+    """The steps every history shares and the column's values there, shape (len(histories), steps)."""
+    steps = sorted(set.intersection(*(set(h["step"]) for h in histories)))
+    values = np.stack([h.set_index("step").loc[steps, column].to_numpy(dtype=float) for h in histories])
+    return np.asarray(steps), values
+
+
+def plot_curves(ax, groups: dict[str, list[pd.DataFrame]], column: str, ylabel: str | None = None) -> None:
+    """One line per group (e.g. algorithm): mean over its histories and a shaded 95% bootstrap CI."""
+    for label, histories in groups.items():
+        histories = [h for h in histories if h[column].notna().any()]
+        if not histories:
+            continue
+        steps, values = aligned(histories, column)
+        mean, lo, hi = bootstrap_ci(values)
+        line, = ax.plot(steps, mean, label=f"{label} (n={len(histories)})")
+        if len(histories) > 1:
+            ax.fill_between(steps, lo, hi, color=line.get_color(), alpha=0.25, linewidth=0)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel(ylabel or column.replace("_", " "))
+    ax.grid(alpha=0.3)
+
+
+def plot_runs(run_dirs: list[str | Path], out: str | Path | None = None,
+              columns=("train_return", "test_return", "actor_loss", "critic_loss")):
+    """A row of panels for the given run directories, grouped by algorithm; saved to `out` when given."""
+    import matplotlib
+    if out is not None:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .train import load_run
+    groups: dict[str, list[pd.DataFrame]] = {}
+    for d in run_dirs:
+        meta, history = load_run(d)
+        groups.setdefault(meta["config"]["algo"], []).append(history)
+    fig, axes = plt.subplots(1, len(columns), figsize=(4.2 * len(columns), 3.4), squeeze=False)
+    for ax, column in zip(axes[0], columns):
+        plot_curves(ax, groups, column)
+    axes[0][0].legend()
+    fig.tight_layout()
+    if out is not None:
+        fig.savefig(out, dpi=120)
+    return fig

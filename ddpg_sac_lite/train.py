@@ -1,0 +1,358 @@
+"""The training loop shared by all three algorithms, with its run directory, checkpoints and exact resume.
+
+A run directory holds config.json (the config and where it ran), progress.csv (one row every eval_every steps),
+checkpoint.pt (everything needed to continue bit for bit) and, when finished, actor.pt (final actor weights).
+Checkpoints are taken at episode ends, so the environment's only state to save is its random generator.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+import torch
+
+from . import __version__
+from .buffer import ReplayBuffer
+from .config import Config, ConfigError
+from .ddpg import DDPG
+from .envs import ActionScaler, make_env
+from .evaluate import evaluate
+from .sac import SAC
+
+COLUMNS = ["step", "episode", "train_return", "test_return", "test_return_std", "critic_loss", "actor_loss",
+           "q_mean", "alpha", "entropy", "q_pred", "mc_return", "updates", "updates_per_s", "wall_time_s"]
+TIMING_COLUMNS = ["updates_per_s", "wall_time_s"]
+"""Wall-clock columns: the only ones that differ between two runs of the same seed."""
+EVAL_SEED_OFFSET = 1_000_000
+
+
+class TrainingDiverged(RuntimeError):
+    """A loss became NaN or infinite; the last good checkpoint is kept."""
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint or run directory that cannot be used; the message says what to do."""
+
+
+def make_agent(config: Config, obs_dim: int, act_dim: int):
+    return (SAC if config.algo == "sac" else DDPG)(config, obs_dim, act_dim)
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ConfigError("device='cuda' but torch sees no CUDA device; use --device cpu or auto")
+    return torch.device(name)
+
+
+def machine_info() -> dict:
+    cpu = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"hostname": platform.node(), "cpu": cpu, "cpu_count": os.cpu_count(), "platform": platform.platform(),
+            "python": platform.python_version(), "torch": torch.__version__,
+            "cuda": torch.cuda.get_device_name(0) if torch.cuda.is_available() else None}
+
+
+def git_commit() -> str | None:
+    root = Path(__file__).resolve().parent.parent
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=5)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if sha.returncode != 0:
+        return None
+    return sha.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+
+
+def _fmt(value) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    return repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def atomic_write(path: Path, write: Callable[[io.BufferedWriter], None]) -> None:
+    """Write to a temporary file beside `path`, then rename it over `path`: readers never see a partial file."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        write(f)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+@dataclass
+class LoopState:
+    """The loop's counters and the sums of the current logging window (all small, all checkpointed)."""
+    step: int = 0
+    episode: int = 0
+    updates: int = 0
+    wall_time_s: float = 0.0
+    last_checkpoint_step: int = 0
+    rows: int = 0
+    window_returns: list = field(default_factory=list)
+    window_stats: dict = field(default_factory=dict)
+    window_updates: int = 0
+    window_update_time: float = 0.0
+
+
+class Trainer:
+    """Owns the environment, agent, buffer and run directory of one run. `train()` below is the usual entry."""
+
+    def __init__(self, config: Config, run_dir: str | Path | None = None, resume: bool = False,
+                 callback: Callable[[dict], None] | None = None, progress_bar: bool = False):
+        self.config = config.validate()
+        self.device = resolve_device(config.device)
+        self.env = make_env(config.env_id)  # raises before anything is written
+        self.eval_env = make_env(config.env_id)
+        self.callback, self.progress_bar = callback, progress_bar
+        self.run_dir = Path(run_dir) if run_dir is not None else None
+        self.history: list[dict] = []
+        torch.set_num_threads(config.threads)
+        torch.manual_seed(config.seed)
+        obs_dim = self.env.observation_space.shape[0]
+        act_dim = self.env.action_space.shape[0]
+        self.scaler = ActionScaler(self.env.action_space)
+        self.agent = make_agent(config, obs_dim, act_dim).to(self.device)
+        self.buffer = ReplayBuffer(obs_dim, act_dim, config.buffer_size, seed=config.seed + 2, device=self.device)
+        self.action_rng = np.random.default_rng(config.seed + 3)  # warm-up actions
+        self.state = LoopState()
+        self.obs, _ = self.env.reset(seed=config.seed)
+        self.episode_return = 0.0
+        if self.run_dir is not None:
+            self._open_run_dir(resume)
+
+    # ---- run directory ----
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.run_dir / "checkpoint.pt"
+
+    def _open_run_dir(self, resume: bool) -> None:
+        config_path = self.run_dir / "config.json"
+        if config_path.exists():
+            if not resume:
+                raise CheckpointError(f"{self.run_dir} already holds a run; pass --resume to continue it, "
+                                      "or choose another --run-dir")
+            stored = json.loads(config_path.read_text())["config"]
+            mine = self.config.to_dict()
+            differ = sorted(k for k in set(stored) | set(mine)
+                            if k != "total_steps" and stored.get(k) != mine.get(k))
+            if differ:
+                detail = ", ".join(f"{k}: run has {stored.get(k)!r}, asked {mine.get(k)!r}" for k in differ)
+                raise CheckpointError(f"--resume: {self.run_dir} holds a run with another config ({detail}); "
+                                      "resume with the run's own settings or choose another --run-dir")
+            if self.checkpoint_path.exists():
+                self._load_checkpoint()
+                return
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        meta = {"config": self.config.to_dict(), "package_version": __version__, "git_commit": git_commit(),
+                "torch_version": torch.__version__, "machine": machine_info(), "command": sys.argv,
+                "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        atomic_write(config_path, lambda f: f.write(json.dumps(meta, indent=2).encode()))
+        atomic_write(self.run_dir / "progress.csv", lambda f: f.write((",".join(COLUMNS) + "\n").encode()))
+
+    def _save_checkpoint(self) -> None:
+        self.state.last_checkpoint_step = self.state.step
+        agent = self.agent
+        payload = {
+            "step": self.state.step,
+            "agent": agent.state_dict(),
+            "optimizers": {name: opt.state_dict() for name, opt in self._optimizers().items()},
+            "noise": agent.noise.state_dict() if hasattr(agent, "noise") else None,
+            "buffer": self.buffer.state_dict(),
+            "loop": self.state.__dict__,
+            "rng": {"torch": torch.get_rng_state(), "action": self.action_rng.bit_generator.state,
+                    "env": self.env.unwrapped.np_random.bit_generator.state,
+                    "cuda": torch.cuda.get_rng_state_all() if self.device.type == "cuda" else None},
+        }
+        atomic_write(self.checkpoint_path, lambda f: torch.save(payload, f))
+
+    def _load_checkpoint(self) -> None:
+        try:
+            payload = torch.load(self.checkpoint_path, map_location=self.device, weights_only=False)
+            self.agent.load_state_dict(payload["agent"])
+        except Exception as e:  # a truncated or foreign file
+            raise CheckpointError(f"checkpoint {self.checkpoint_path} cannot be read ({type(e).__name__}: {e}); "
+                                  "it is corrupt. Move it away and rerun with --resume to restart this run "
+                                  "from step 0 (progress.csv is rewritten), or restore it from a backup") from None
+        for name, opt in self._optimizers().items():
+            opt.load_state_dict(payload["optimizers"][name])
+        if payload["noise"] is not None:
+            self.agent.noise.load_state_dict(payload["noise"])
+        self.buffer.load_state_dict(payload["buffer"])
+        self.state = LoopState(**payload["loop"])
+        torch.set_rng_state(payload["rng"]["torch"])
+        if payload["rng"]["cuda"] is not None:
+            torch.cuda.set_rng_state_all(payload["rng"]["cuda"])
+        self.action_rng.bit_generator.state = payload["rng"]["action"]
+        self.env.unwrapped.np_random.bit_generator.state = payload["rng"]["env"]
+        self._start_episode()
+        # progress rows written after the checkpoint are dropped: the resumed run writes them again
+        progress = self.run_dir / "progress.csv"
+        lines = progress.read_text().splitlines(keepends=True)[: 1 + self.state.rows]
+        atomic_write(progress, lambda f: f.write("".join(lines).encode()))
+        self.history = pd.read_csv(io.StringIO("".join(lines))).to_dict("records")
+
+    def _optimizers(self) -> dict:
+        names = ["actor_optimizer", "critic_optimizer", "alpha_optimizer"]
+        return {n: getattr(self.agent, n) for n in names if hasattr(self.agent, n)}
+
+    # ---- the loop ----
+    def _start_episode(self) -> None:
+        self.obs, _ = self.env.reset()
+        self.agent.reset_noise()
+        self.episode_return = 0.0
+
+    def run(self):
+        """Train until config.total_steps; returns (agent, history as a DataFrame)."""
+        cfg, st = self.config, self.state
+        bar = None
+        if self.progress_bar:
+            from tqdm.auto import tqdm
+            bar = tqdm(total=cfg.total_steps, initial=st.step, unit="step", dynamic_ncols=True)
+        session_start, wall_at_start = time.perf_counter(), st.wall_time_s
+        last_check = st.step
+        while st.step < cfg.total_steps:
+            # -- act --
+            if st.step < cfg.warmup_steps:
+                action = self.action_rng.uniform(-1.0, 1.0, self.agent.act_dim)
+            else:
+                with torch.no_grad():
+                    obs_t = torch.as_tensor(self.obs, dtype=torch.float32, device=self.device)
+                    action = self.agent.explore(obs_t).cpu().numpy()
+            next_obs, reward, terminated, truncated, _ = self.env.step(self.scaler.to_env(action))
+            self.buffer.add(self.obs, action, reward, next_obs, float(terminated))
+            self.obs = next_obs
+            self.episode_return += float(reward)
+            st.step += 1
+            # -- learn --
+            if st.step > cfg.warmup_steps and st.step % cfg.update_every == 0 and len(self.buffer) >= cfg.batch_size:
+                t0 = time.perf_counter()
+                stats = self.agent.update(self.buffer.sample(cfg.batch_size))
+                st.window_update_time += time.perf_counter() - t0
+                for k, v in stats.items():
+                    st.window_stats[k] = st.window_stats.get(k, 0.0) + v
+                st.window_updates += 1
+                st.updates += 1
+            # -- episode end, progress row, checkpoint; in this order, so a resumed run repeats exactly --
+            done = terminated or truncated
+            if done:
+                st.episode += 1
+                st.window_returns.append(self.episode_return)
+                self._check_finite(last_check)
+                last_check = st.step
+                if bar is not None:
+                    bar.set_postfix(episode_return=f"{self.episode_return:.0f}", updates_per_s=self._ups(),
+                                    refresh=False)
+            if st.step % cfg.eval_every == 0 or st.step == cfg.total_steps:
+                self._check_finite(last_check)
+                st.wall_time_s = wall_at_start + time.perf_counter() - session_start
+                self._log_row()
+            if done:
+                due = st.step - st.last_checkpoint_step >= cfg.checkpoint_every or st.step == cfg.total_steps
+                if self.run_dir is not None and due:
+                    st.wall_time_s = wall_at_start + time.perf_counter() - session_start
+                    self._save_checkpoint()
+                self._start_episode()
+            if bar is not None:
+                bar.update(1)
+        if bar is not None:
+            bar.close()
+        if self.run_dir is not None:
+            if st.last_checkpoint_step != st.step:  # the run ended mid-episode
+                self._save_checkpoint()
+            atomic_write(self.run_dir / "actor.pt", lambda f: torch.save(self.agent.actor.state_dict(), f))
+        return self.agent, pd.DataFrame(self.history, columns=COLUMNS)
+
+    def _ups(self) -> str:
+        st = self.state
+        return f"{st.window_updates / st.window_update_time:.0f}" if st.window_update_time > 0 else "-"
+
+    def _check_finite(self, since_step: int) -> None:
+        bad = [k for k, v in self.state.window_stats.items() if not torch.isfinite(torch.as_tensor(v)).all()]
+        if bad:
+            kept = (f"the last good checkpoint (step {self.state.last_checkpoint_step}) is kept in "
+                    f"{self.checkpoint_path}" if self.run_dir is not None and self.checkpoint_path.exists()
+                    else "no checkpoint had been written yet")
+            raise TrainingDiverged(f"{', '.join(bad)} became NaN/Inf between step {since_step} and step "
+                                   f"{self.state.step}; training stopped and {kept}. Lower the learning rates "
+                                   "or check the rewards for NaN")
+
+    def _log_row(self) -> None:
+        st, cfg = self.state, self.config
+        ev = evaluate(self.agent, self.eval_env, cfg.eval_episodes, seed=EVAL_SEED_OFFSET + 1000 * cfg.seed,
+                      gamma=cfg.gamma)
+        n = max(st.window_updates, 1)
+        stats = {k: float(v) / n for k, v in st.window_stats.items()}
+        row = {"step": st.step, "episode": st.episode,
+               "train_return": float(np.mean(st.window_returns)) if st.window_returns else float("nan"),
+               **ev, "critic_loss": stats.get("critic_loss", float("nan")),
+               "actor_loss": stats.get("actor_loss", float("nan")), "q_mean": stats.get("q_mean", float("nan")),
+               "alpha": stats.get("alpha", float("nan")), "entropy": stats.get("entropy", float("nan")),
+               "updates": st.updates,
+               "updates_per_s": st.window_updates / st.window_update_time if st.window_update_time else float("nan"),
+               "wall_time_s": st.wall_time_s}
+        self.history.append(row)
+        st.rows += 1
+        st.window_returns, st.window_stats, st.window_updates, st.window_update_time = [], {}, 0, 0.0
+        if self.run_dir is not None:
+            with open(self.run_dir / "progress.csv", "a", newline="") as f:
+                f.write(",".join(_fmt(row[c]) for c in COLUMNS) + "\n")
+        if self.callback is not None:
+            self.callback(row)
+
+
+def train(config: Config, run_dir: str | Path | None = None, callback: Callable[[dict], None] | None = None,
+          resume: bool = False, progress_bar: bool = False):
+    """Train one agent. Returns (agent, history): the trained agent and a DataFrame of the progress rows.
+
+    With run_dir, writes config.json, progress.csv and checkpoints there; resume=True continues the run found there
+    (a finished run is returned as it is). callback(row) is called after every progress row, e.g. to plot live.
+    """
+    return Trainer(config, run_dir, resume, callback, progress_bar).run()
+
+
+def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
+    """The stored metadata (config.json) and progress (DataFrame) of a run directory."""
+    run_dir = Path(run_dir)
+    if not (run_dir / "config.json").exists():
+        raise CheckpointError(f"{run_dir} holds no run (no config.json); pass a directory made by "
+                              "`python -m ddpg_sac_lite train --run-dir DIR`")
+    return json.loads((run_dir / "config.json").read_text()), pd.read_csv(run_dir / "progress.csv")
+
+
+def load_agent(run_dir: str | Path, device: str = "cpu"):
+    """The agent of a run directory: final actor weights if present, else the checkpoint's agent."""
+    meta, _ = load_run(run_dir)
+    config = Config.from_dict(meta["config"]).replace(device=device)
+    env = make_env(config.env_id)
+    agent = make_agent(config, env.observation_space.shape[0], env.action_space.shape[0])
+    env.close()
+    run_dir = Path(run_dir)
+    if (run_dir / "checkpoint.pt").exists():
+        agent.load_state_dict(torch.load(run_dir / "checkpoint.pt", map_location=device, weights_only=False)["agent"])
+    elif (run_dir / "actor.pt").exists():
+        agent.actor.load_state_dict(torch.load(run_dir / "actor.pt", map_location=device))
+    else:
+        raise CheckpointError(f"{run_dir} holds neither checkpoint.pt nor actor.pt; train it first")
+    return agent

@@ -1,0 +1,104 @@
+"""Agent construction, the update's invariants, action scaling and time-limit handling."""
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from ddpg_sac_lite import make_config
+from ddpg_sac_lite.buffer import ReplayBuffer
+from ddpg_sac_lite.envs import ActionScaler
+from ddpg_sac_lite.train import Trainer, make_agent
+
+
+def filled_buffer(obs_dim=3, act_dim=1, n=512):
+    buf = ReplayBuffer(obs_dim, act_dim, n, seed=0)
+    g = torch.Generator().manual_seed(0)
+    for k, v in buf.storage.items():
+        v.copy_(torch.randn(v.shape, generator=g))
+    buf.storage["terminated"].copy_((buf.storage["terminated"] > 1).float())
+    buf.storage["action"].clamp_(-1, 1)
+    buf.size = n
+    return buf
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "twin-ddpg", "sac"])
+def test_targets_start_as_exact_copies(algo):
+    agent = make_agent(make_config(algo, "Pendulum-v1", "paper"), 3, 1)
+    pairs = agent.target_pairs()
+    assert len(pairs) == (2 if algo != "sac" else 1)
+    for target, online in pairs:
+        for t, p in zip(target.parameters(), online.parameters()):
+            assert torch.equal(t, p) and t.data_ptr() != p.data_ptr() and not t.requires_grad
+
+
+@pytest.mark.parametrize("algo,n", [("ddpg", 1), ("twin-ddpg", 2), ("sac", 2)])
+def test_paper_preset_matches_table_1(algo, n):
+    cfg = make_config(algo, "Walker2d-v4", "paper")
+    assert (cfg.gamma, cfg.buffer_size, cfg.batch_size, cfg.warmup_steps, cfg.update_every) == \
+        (0.99, 100_000, 256, 4096, 4)
+    assert cfg.n_critics == n
+    if algo == "sac":
+        assert (cfg.hidden_sizes, cfg.tau, cfg.actor_lr, cfg.critic_lr, cfg.alpha) == ((256, 256), 5e-3, 3e-4, 3e-4, 0.5)
+        assert (cfg.log_std_min, cfg.log_std_max, cfg.autotune_alpha) == (-10.0, 10.0, False)
+    else:
+        assert (cfg.hidden_sizes, cfg.tau, cfg.actor_lr, cfg.critic_lr) == ((400, 300), 1e-3, 1e-4, 1e-3)
+        assert (cfg.actor_weight_decay, cfg.critic_weight_decay) == (1e-9, 1e-2)
+        assert (cfg.noise, cfg.noise_theta, cfg.noise_sigma) == ("ou", 0.15, 0.2)
+
+
+@pytest.mark.parametrize("algo,actor_q", [("ddpg", "min"), ("twin-ddpg", "min"), ("twin-ddpg", "q1"), ("sac", "min")])
+def test_update_changes_actor_and_critic_only_through_their_own_losses(algo, actor_q):
+    """The actor step leaves the critic as the critic step made it; targets move by exactly tau."""
+    torch.manual_seed(0)
+    cfg = make_config(algo, "Pendulum-v1", "quick", actor_q=actor_q, tau=0.25)
+    agent = make_agent(cfg, 3, 1)
+    buf = filled_buffer()
+    before = {k: v.clone() for k, v in agent.state_dict().items()}
+    seen = {}
+    original = agent.actor_optimizer.step
+
+    def record_then_step(*a, **kw):  # the critic must be final before the actor's step
+        seen.update({k: v.clone() for k, v in agent.critic.state_dict().items()})
+        return original(*a, **kw)
+    agent.actor_optimizer.step = record_then_step
+    stats = agent.update(buf.sample(64))
+    after = agent.state_dict()
+    for k, v in agent.critic.state_dict().items():
+        assert torch.equal(v, seen[k])  # unchanged by the actor step
+        assert not torch.equal(v, before["critic." + k])  # changed by the critic step
+    for name, p in agent.actor.state_dict().items():
+        assert not torch.equal(p, before["actor." + name])
+    for k, v in agent.critic_target.state_dict().items():
+        expected = 0.75 * before["critic_target." + k] + 0.25 * after["critic." + k]
+        assert torch.allclose(v, expected, atol=1e-6)
+    assert all(torch.isfinite(v) for v in stats.values())
+
+
+def test_action_scaler_maps_box_bounds():
+    scaler = ActionScaler(gym.spaces.Box(low=np.array([-2.0, 0.0]), high=np.array([2.0, 10.0])))
+    assert np.allclose(scaler.to_env([-1, -1]), [-2, 0]) and np.allclose(scaler.to_env([1, 1]), [2, 10])
+    assert np.allclose(scaler.to_env([0, 0]), [0, 5])
+    assert np.allclose(scaler.to_policy(scaler.to_env([0.3, -0.7])), [0.3, -0.7])
+
+
+def test_pendulum_actions_reach_its_bounds():
+    """Pendulum-v1's torque lies in [-2, 2]; a saturated policy action must reach 2, not 1."""
+    trainer = Trainer(make_config("ddpg", "Pendulum-v1", "quick", total_steps=5))
+    assert np.allclose(trainer.scaler.to_env(np.array([1.0])), [2.0])
+
+
+def test_truncation_is_not_termination():
+    """Pendulum-v1 only ever truncates (200 steps): every stored d_t must be 0, so every target bootstraps."""
+    trainer = Trainer(make_config("sac", "Pendulum-v1", "quick", total_steps=450, warmup_steps=450))
+    trainer.run()
+    assert trainer.state.episode == 2
+    assert trainer.buffer.storage["terminated"][: len(trainer.buffer)].sum() == 0
+
+
+def test_walker_falls_are_terminations():
+    """Random actions make Walker2d-v4 fall: each fall is stored as d_t = 1, on the episode's last step only."""
+    trainer = Trainer(make_config("sac", "Walker2d-v4", "paper", total_steps=600, warmup_steps=600,
+                                  eval_every=10_000))
+    trainer.run()
+    d = trainer.buffer.storage["terminated"][: len(trainer.buffer)]
+    assert d.sum() == trainer.state.episode >= 2  # every finished random episode ended by falling

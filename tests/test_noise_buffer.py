@@ -1,0 +1,49 @@
+import numpy as np
+import pytest
+import torch
+
+from ddpg_sac_lite.buffer import ReplayBuffer
+from ddpg_sac_lite.noise import GaussianNoise, OrnsteinUhlenbeckNoise
+
+
+@pytest.mark.parametrize("theta,sigma,dt", [(0.15, 0.2, 1e-2), (0.15, 0.2, 1.0), (0.5, 1.0, 0.1)])
+def test_ou_stationary_variance(theta, sigma, dt):
+    noise = OrnsteinUhlenbeckNoise(4000, theta, sigma, dt, seed=0)
+    steps = int(20 / (theta * dt))  # many relaxation times: the process has forgotten x_0 = 0
+    for _ in range(steps):
+        x = noise()
+    expected = sigma ** 2 * dt / (1 - (1 - theta * dt) ** 2)
+    assert np.var(x) == pytest.approx(expected, rel=0.08)
+    noise.reset()
+    assert np.all(noise.x == 0)
+
+
+def test_ou_is_temporally_correlated_gaussian_is_not():
+    ou, g = OrnsteinUhlenbeckNoise(1, 0.15, 0.2, 1e-2, seed=1), GaussianNoise(1, 0.2, seed=1)
+    for proc, low, high in [(ou, 0.95, 1.0), (g, -0.1, 0.1)]:
+        xs = np.array([proc()[0] for _ in range(20000)])[2000:]
+        lag1 = np.corrcoef(xs[:-1], xs[1:])[0, 1]
+        assert low <= lag1 <= high
+
+
+def test_noise_state_roundtrip():
+    a = OrnsteinUhlenbeckNoise(3, 0.15, 0.2, 1e-2, seed=5)
+    for _ in range(10):
+        a()
+    state = a.state_dict()
+    b = OrnsteinUhlenbeckNoise(3, 0.15, 0.2, 1e-2, seed=99)
+    b.load_state_dict(state)
+    assert np.array_equal(a(), b())
+
+
+def test_buffer_ring_sampling_and_state():
+    buf = ReplayBuffer(2, 1, capacity=5, seed=0)
+    for i in range(7):
+        buf.add(np.full(2, i), np.full(1, -i), float(i), np.full(2, i + 1), float(i == 6))
+    assert len(buf) == 5
+    assert sorted(buf.storage["reward"].tolist()) == [2.0, 3.0, 4.0, 5.0, 6.0]  # 0 and 1 overwritten
+    batch = buf.sample(64)
+    assert torch.equal(batch.next_obs[:, 0], batch.obs[:, 0] + 1) and torch.equal(batch.reward, batch.obs[:, 0])
+    other = ReplayBuffer(2, 1, capacity=5, seed=123)
+    other.load_state_dict(buf.state_dict())
+    assert all(torch.equal(x, y) for x, y in zip(buf.sample(8), other.sample(8)))

@@ -1,0 +1,140 @@
+"""Run directories: determinism, exact resume after kill -9, finished-run no-op, bad input, NaN guard, CLI."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import torch
+
+from ddpg_sac_lite import CheckpointError, ConfigError, EnvError, TrainingDiverged, make_config, train
+from ddpg_sac_lite.cli import main
+from ddpg_sac_lite.train import TIMING_COLUMNS
+
+SMALL = dict(total_steps=3000, warmup_steps=500, eval_every=500, eval_episodes=2, checkpoint_every=400,
+             hidden_sizes=(32, 32), batch_size=64)
+
+
+def progress(run_dir) -> pd.DataFrame:
+    return pd.read_csv(Path(run_dir) / "progress.csv").drop(columns=TIMING_COLUMNS)
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "sac"])
+def test_same_seed_same_progress(tmp_path, algo):
+    for name in "ab":
+        train(make_config(algo, "Pendulum-v1", "quick", **SMALL), run_dir=tmp_path / name)
+    a, b = progress(tmp_path / "a"), progress(tmp_path / "b")
+    assert len(a) == 6 and a.equals(b)
+    meta = json.loads((tmp_path / "a" / "config.json").read_text())
+    assert {"package_version", "git_commit", "torch_version", "machine", "command"} <= set(meta)
+
+
+def test_kill_9_then_resume_equals_uninterrupted(tmp_path):
+    """A CLI run killed with SIGKILL mid-way, then resumed, writes the same progress file as a run never stopped."""
+    args = ["--algo", "twin-ddpg", "--env", "Pendulum-v1", "--preset", "quick", "--seed", "3", "--no-progress"]
+    args += [f"--set={k}={','.join(map(str, v)) if isinstance(v, tuple) else v}" for k, v in SMALL.items()]
+    cmd = [sys.executable, "-m", "ddpg_sac_lite", "train", *args]
+    subprocess.run(cmd + ["--run-dir", str(tmp_path / "full")], check=True, capture_output=True)
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen(cmd + ["--run-dir", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline:  # wait for a checkpoint past the first one, then kill hard
+        if (killed / "progress.csv").exists() and len(progress(killed)) >= 3:
+            break
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert len(progress(killed)) < 6, "the run finished before it was killed; the test proves nothing"
+    subprocess.run(cmd + ["--run-dir", str(killed), "--resume"], check=True, capture_output=True)
+    assert progress(killed).equals(progress(tmp_path / "full"))
+    # resuming a finished run changes nothing
+    before = (killed / "progress.csv").read_bytes()
+    subprocess.run(cmd + ["--run-dir", str(killed), "--resume"], check=True, capture_output=True)
+    assert (killed / "progress.csv").read_bytes() == before
+
+
+def test_extending_a_finished_run_matches_a_longer_run(tmp_path):
+    """A run of 2000 steps (an episode end) extended to 3000 equals a 3000-step run."""
+    cfg = make_config("sac", "Pendulum-v1", "quick", **SMALL)
+    train(cfg, run_dir=tmp_path / "full")
+    train(cfg.replace(total_steps=2000), run_dir=tmp_path / "part")
+    train(cfg, run_dir=tmp_path / "part", resume=True)
+    assert progress(tmp_path / "part").equals(progress(tmp_path / "full"))
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--env", "CartPole-v1"], "continuous (Box) actions"),
+    (["--env", "NoSuchEnv-v0"], "unknown or unavailable environment id"),
+    (["--set", "nosuchfield=1"], "unknown field"),
+    (["--set", "tau=0"], "tau=0.0 must lie in (0, 1]"),
+    (["--set", "tau=1.5"], "must lie in (0, 1]"),
+    (["--set", "actor_lr=-1e-3"], "actor_lr=-0.001 must be positive"),
+    (["--set", "batch_size=1000", "--set", "buffer_size=500"], "larger than buffer_size"),
+    (["--set", "tau"], "not of the form field=value"),
+])
+def test_bad_input_clear_error_nothing_written(tmp_path, capsys, argv, message):
+    run_dir = tmp_path / "run"
+    code = main(["train", "--algo", "sac", "--env", "Pendulum-v1", "--preset", "quick", "--steps", "100",
+                 "--run-dir", str(run_dir), "--no-progress", *argv])
+    assert code != 0 and message in capsys.readouterr().err
+    assert not run_dir.exists()
+
+
+def test_unknown_algo_is_rejected(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["train", "--algo", "ppo"])
+    assert e.value.code != 0 and "invalid choice: 'ppo'" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="unknown algorithm"):
+        make_config("ppo")
+
+
+def test_resume_with_other_config_refused_and_run_untouched(tmp_path):
+    cfg = make_config("sac", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 900})
+    train(cfg, run_dir=tmp_path)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    with pytest.raises(CheckpointError, match="another config .*tau"):
+        train(cfg.replace(tau=0.01), run_dir=tmp_path, resume=True)
+    with pytest.raises(CheckpointError, match="already holds a run"):
+        train(cfg, run_dir=tmp_path)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_corrupt_checkpoint_is_reported(tmp_path):
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 900})
+    train(cfg, run_dir=tmp_path)
+    ckpt = tmp_path / "checkpoint.pt"
+    ckpt.write_bytes(ckpt.read_bytes()[:1000])
+    with pytest.raises(CheckpointError, match="corrupt"):
+        train(cfg.replace(total_steps=1800), run_dir=tmp_path, resume=True)
+
+
+def test_nan_stops_run_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
+    from ddpg_sac_lite.sac import SAC
+    cfg = make_config("sac", "Pendulum-v1", "quick", **SMALL)
+    real_update, calls = SAC.update, {"n": 0}
+
+    def poisoned(self, batch):
+        calls["n"] += 1
+        stats = real_update(self, batch)
+        if calls["n"] >= 1000:  # update 1000 happens at step 1500, after the checkpoints at 400, 800 and 1200
+            stats["critic_loss"] = torch.tensor(float("nan"))
+        return stats
+    monkeypatch.setattr(SAC, "update", poisoned)
+    with pytest.raises(TrainingDiverged, match=r"critic_loss became NaN/Inf between step \d+ and step \d+"):
+        train(cfg, run_dir=tmp_path)
+    payload = torch.load(tmp_path / "checkpoint.pt", weights_only=False)
+    assert payload["step"] == 1200
+    assert all(torch.isfinite(v).all() for v in payload["agent"].values())
+
+
+def test_cli_plot_and_evaluate(tmp_path, capsys):
+    assert main(["train", "--algo", "sac", "--env", "Pendulum-v1", "--preset", "quick", "--steps", "1000",
+                 "--run-dir", str(tmp_path / "r"), "--no-progress", "--set", "eval_every=500"]) == 0
+    assert main(["plot", str(tmp_path / "r"), "--out", str(tmp_path / "c.png")]) == 0
+    assert (tmp_path / "c.png").stat().st_size > 10_000
+    assert main(["evaluate", str(tmp_path / "r"), "--episodes", "2"]) == 0
+    assert "test return" in capsys.readouterr().out
