@@ -25,6 +25,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resume", action="store_true",
                    help="continue the run in --run-dir from its last checkpoint (a finished run is left as it is)")
     p.add_argument("--device", default=None, choices=["auto", "cpu", "cuda"], help="training device (default cpu)")
+    p.add_argument("--pause-at", type=int, metavar="STEP",
+                   help="stop at the first episode end after STEP, checkpointed; --resume continues exactly")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -47,6 +49,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--steps", type=int, default=1_000_000)
     rp.add_argument("--jobs", type=int, default=2, help="runs in parallel, one thread each")
     rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE")
+    rp.add_argument("--pause-at", type=int, metavar="STEP",
+                    help="advance every run to STEP only (checkpointed), so that all runs progress in turns")
     rp.add_argument("--status", action="store_true", help="print the table of run states and exit")
     return parser
 
@@ -60,7 +64,8 @@ def cmd_train(args) -> int:
     if args.device is not None:
         overrides["device"] = args.device
     config = make_config(args.algo, args.env, args.preset, **overrides)
-    agent, history = train(config, run_dir=args.run_dir, resume=args.resume, progress_bar=not args.no_progress)
+    agent, history = train(config, run_dir=args.run_dir, resume=args.resume, progress_bar=not args.no_progress,
+                           pause_at=args.pause_at)
     if len(history):
         last = history.iloc[-1]
         print(f"done: {int(last['step'])} steps, test return {last['test_return']:.1f} "
@@ -121,7 +126,8 @@ def cmd_reproduce(args) -> int:
     rows = print_status(runs, args.steps)
     if args.status:
         return 0
-    todo = [(a, s, d) for (a, s, d), r in zip(runs, rows) if r["state"] != "finished"]
+    target = min(args.steps, args.pause_at or args.steps)
+    todo = [(a, s, d) for (a, s, d), r in zip(runs, rows) if r["state"] != "finished" and r["step"] < target]
     running: list[tuple[subprocess.Popen, str]] = []
     failures = 0
     while todo or running:
@@ -132,6 +138,8 @@ def cmd_reproduce(args) -> int:
                    "--resume", "--no-progress", "--set", "threads=1"]
             for pair in args.overrides:
                 cmd += ["--set", pair]
+            if args.pause_at:
+                cmd += ["--pause-at", str(args.pause_at)]
             d.mkdir(parents=True, exist_ok=True)
             log = open(d / "train.log", "a")
             print(f"start {algo} seed {seed}: {' '.join(cmd)}", flush=True)

@@ -223,8 +223,12 @@ class Trainer:
         self.agent.reset_noise()
         self.episode_return = 0.0
 
-    def run(self):
-        """Train until config.total_steps; returns (agent, history as a DataFrame)."""
+    def run(self, pause_at: int | None = None):
+        """Train until config.total_steps; returns (agent, history as a DataFrame).
+
+        pause_at: stop early at the first episode end at or after this step, with a checkpoint, so that a later
+        resume continues exactly (used to advance many long runs in turns).
+        """
         cfg, st = self.config, self.state
         bar = None
         if self.progress_bar:
@@ -269,16 +273,19 @@ class Trainer:
                 st.wall_time_s = wall_at_start + time.perf_counter() - session_start
                 self._log_row()
             if done:
+                pause = pause_at is not None and st.step >= pause_at
                 due = st.step - st.last_checkpoint_step >= cfg.checkpoint_every or st.step == cfg.total_steps
-                if self.run_dir is not None and due:
+                if self.run_dir is not None and (due or pause):
                     st.wall_time_s = wall_at_start + time.perf_counter() - session_start
                     self._save_checkpoint()
                 self._start_episode()
+                if pause:
+                    break
             if bar is not None:
                 bar.update(1)
         if bar is not None:
             bar.close()
-        if self.run_dir is not None:
+        if self.run_dir is not None and st.step >= cfg.total_steps:
             if st.last_checkpoint_step != st.step:  # the run ended mid-episode
                 self._save_checkpoint()
             atomic_write(self.run_dir / "actor.pt", lambda f: torch.save(self.agent.actor.state_dict(), f))
@@ -323,13 +330,14 @@ class Trainer:
 
 
 def train(config: Config, run_dir: str | Path | None = None, callback: Callable[[dict], None] | None = None,
-          resume: bool = False, progress_bar: bool = False):
+          resume: bool = False, progress_bar: bool = False, pause_at: int | None = None):
     """Train one agent. Returns (agent, history): the trained agent and a DataFrame of the progress rows.
 
     With run_dir, writes config.json, progress.csv and checkpoints there; resume=True continues the run found there
     (a finished run is returned as it is). callback(row) is called after every progress row, e.g. to plot live.
+    pause_at: see Trainer.run.
     """
-    return Trainer(config, run_dir, resume, callback, progress_bar).run()
+    return Trainer(config, run_dir, resume, callback, progress_bar).run(pause_at)
 
 
 def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
