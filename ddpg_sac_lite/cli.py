@@ -101,7 +101,7 @@ def run_status(run_dir: Path, total_steps: int) -> dict:
         return {"state": "missing", "step": 0, "test_return": float("nan"), "eta_h": float("nan")}
     progress = pd.read_csv(run_dir / "progress.csv")
     step = int(progress["step"].iloc[-1]) if len(progress) else 0
-    finished = (run_dir / "actor.pt").exists() and step >= total_steps
+    finished = step >= total_steps
     rate = step / progress["wall_time_s"].iloc[-1] if len(progress) and progress["wall_time_s"].iloc[-1] > 0 else 0
     return {"state": "finished" if finished else "partial", "step": step,
             "test_return": float(progress["test_return"].iloc[-1]) if len(progress) else float("nan"),

@@ -61,3 +61,27 @@ def plot_runs(run_dirs: list[str | Path], out: str | Path | None = None,
     if out is not None:
         fig.savefig(out, dpi=120)
     return fig
+
+
+def live_plot(columns=("train_return", "test_return"), every: int = 1):
+    """A train() callback that redraws the learning curves in a notebook after every `every` progress rows."""
+    import matplotlib.pyplot as plt
+    from IPython.display import clear_output, display
+    rows: list[dict] = []
+
+    def callback(row: dict) -> None:
+        rows.append(row)
+        if len(rows) % every:
+            return
+        frame = pd.DataFrame(rows)
+        fig, ax = plt.subplots(figsize=(6, 3.2))
+        for column in columns:
+            ax.plot(frame["step"], frame[column], marker="o", label=column.replace("_", " "))
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel("return")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        clear_output(wait=True)
+        display(fig)
+        plt.close(fig)
+    return callback

@@ -163,6 +163,7 @@ class Trainer:
                                       "resume with the run's own settings or choose another --run-dir")
             if self.checkpoint_path.exists():
                 self._load_checkpoint()
+                self._log_segment()
                 return
         self.run_dir.mkdir(parents=True, exist_ok=True)
         meta = {"config": self.config.to_dict(), "package_version": __version__, "git_commit": git_commit(),
@@ -170,6 +171,15 @@ class Trainer:
                 "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
         atomic_write(config_path, lambda f: f.write(json.dumps(meta, indent=2).encode()))
         atomic_write(self.run_dir / "progress.csv", lambda f: f.write((",".join(COLUMNS) + "\n").encode()))
+        (self.run_dir / "segments.jsonl").unlink(missing_ok=True)
+        self._log_segment()
+
+    def _log_segment(self) -> None:
+        """segments.jsonl: one line per start or resume, with the code and machine that ran from that step on."""
+        line = {"from_step": self.state.step, "git_commit": git_commit(), "package_version": __version__,
+                "machine": machine_info(), "command": sys.argv, "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        with open(self.run_dir / "segments.jsonl", "a") as f:
+            f.write(json.dumps(line) + "\n")
 
     def _save_checkpoint(self) -> None:
         self.state.last_checkpoint_step = self.state.step
@@ -212,6 +222,11 @@ class Trainer:
         lines = progress.read_text().splitlines(keepends=True)[: 1 + self.state.rows]
         atomic_write(progress, lambda f: f.write("".join(lines).encode()))
         self.history = pd.read_csv(io.StringIO("".join(lines))).to_dict("records")
+
+    def _save_actor(self) -> None:
+        """actor.pt: the latest actor weights and their step, small enough to commit (for rendering)."""
+        payload = {"step": self.state.step, "actor": self.agent.actor.state_dict()}
+        atomic_write(self.run_dir / "actor.pt", lambda f: torch.save(payload, f))
 
     def _optimizers(self) -> dict:
         names = ["actor_optimizer", "critic_optimizer", "alpha_optimizer"]
@@ -280,6 +295,7 @@ class Trainer:
                     self._save_checkpoint()
                 self._start_episode()
                 if pause:
+                    self._save_actor()
                     break
             if bar is not None:
                 bar.update(1)
@@ -288,7 +304,7 @@ class Trainer:
         if self.run_dir is not None and st.step >= cfg.total_steps:
             if st.last_checkpoint_step != st.step:  # the run ended mid-episode
                 self._save_checkpoint()
-            atomic_write(self.run_dir / "actor.pt", lambda f: torch.save(self.agent.actor.state_dict(), f))
+            self._save_actor()
         return self.agent, pd.DataFrame(self.history, columns=COLUMNS)
 
     def _ups(self) -> str:
@@ -359,8 +375,8 @@ def load_agent(run_dir: str | Path, device: str = "cpu"):
     run_dir = Path(run_dir)
     if (run_dir / "checkpoint.pt").exists():
         agent.load_state_dict(torch.load(run_dir / "checkpoint.pt", map_location=device, weights_only=False)["agent"])
-    elif (run_dir / "actor.pt").exists():
-        agent.actor.load_state_dict(torch.load(run_dir / "actor.pt", map_location=device))
+    elif (run_dir / "actor.pt").exists():  # a committed result: the actor alone (critics untrained)
+        agent.actor.load_state_dict(torch.load(run_dir / "actor.pt", map_location=device)["actor"])
     else:
         raise CheckpointError(f"{run_dir} holds neither checkpoint.pt nor actor.pt; train it first")
     return agent

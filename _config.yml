@@ -1,0 +1,33 @@
+title: "DDPG vs SAC: off-policy actor-critics for continuous control"
+author: ddpg_sac_lite
+copyright: "2026"
+logo: ""
+only_build_toc_files: true
+exclude_patterns: [_build, .venv, "**.ipynb_checkpoints", results, benchmarks, tests, README.md, .book_deps]
+
+execute:
+  execute_notebooks: cache
+  timeout: 900
+  allow_errors: false
+  stderr_output: remove-warn
+
+parse:
+  myst_enable_extensions: [amsmath, dollarmath, colon_fence, deflist, substitution]
+
+bibtex_bibfiles:
+  - book/references.bib
+
+html:
+  use_repository_button: false
+  home_page_in_navbar: true
+
+sphinx:
+  config:
+    bibtex_reference_style: author_year
+    mathjax_path: mathjax/tex-chtml.js
+    html_static_path: [_static]
+    nb_ipywidgets_js:
+      require.min.js: {}
+      embed-amd.js: {"data-jupyter-widgets-cdn": "_static/"}
+    suppress_warnings: ["mystnb.unknown_mime_type"]
+    nb_merge_streams: true
