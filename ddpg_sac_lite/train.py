@@ -260,7 +260,7 @@ class Trainer:
                     obs_t = torch.as_tensor(self.obs, dtype=torch.float32, device=self.device)
                     action = self.agent.explore(obs_t).cpu().numpy()
             next_obs, reward, terminated, truncated, _ = self.env.step(self.scaler.to_env(action))
-            self.buffer.add(self.obs, action, reward, next_obs, float(terminated))
+            self.buffer.add(self.obs, action, reward, next_obs, float(terminated))  # d = terminated, never truncated
             self.obs = next_obs
             self.episode_return += float(reward)
             st.step += 1

@@ -138,3 +138,18 @@ def test_cli_plot_and_evaluate(tmp_path, capsys):
     assert (tmp_path / "c.png").stat().st_size > 10_000
     assert main(["evaluate", str(tmp_path / "r"), "--episodes", "2"]) == 0
     assert "test return" in capsys.readouterr().out
+
+
+def test_reproduce_is_idempotent(tmp_path, capsys):
+    """reproduce starts what is missing; run again on finished results, it reports them finished and trains nothing."""
+    argv = ["reproduce", "--out", str(tmp_path), "--env", "Pendulum-v1", "--algos", "sac", "ddpg", "--seeds", "0",
+            "--steps", "400", "--jobs", "2", "--set", "hidden_sizes=16,16", "--set", "warmup_steps=200",
+            "--set", "eval_every=200", "--set", "eval_episodes=1", "--set", "batch_size=32"]
+    assert main(argv) == 0
+    first = capsys.readouterr().out
+    assert first.count("start ") == 2 and first.count("finished") == 2
+    before = {p: p.read_bytes() for p in tmp_path.rglob("progress.csv")}
+    assert main(argv) == 0
+    second = capsys.readouterr().out
+    assert "start " not in second and second.count("finished") == 4  # the table, printed before and after
+    assert {p: p.read_bytes() for p in tmp_path.rglob("progress.csv")} == before

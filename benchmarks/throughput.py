@@ -1,0 +1,149 @@
+"""Learning-phase throughput of ddpg_sac_lite against Stable-Baselines3, side by side in one process.
+
+For each algorithm (Walker2d-v4, batch 256, one gradient update per call, the paper's network sizes) this times
+only gradient updates, from a replay buffer already filled with real Walker2d transitions, alternating the two
+implementations over several repetitions, at 1 and 2 threads; it prints medians and ratios, and the achieved
+GFLOP/s against a measured matmul peak.
+
+    pip install -r requirements-bench.txt
+    python benchmarks/throughput.py [--reps 5] [--updates 300] [--threads 1 2] [--precision fp32 bf16]
+
+The peers: SAC <-> SB3 SAC with a fixed entropy coefficient 0.5; DDPG <-> SB3 DDPG; twin DDPG <-> SB3 DDPG with
+n_critics=2 (SB3's DDPG is its TD3 with policy_delay=1 and no target smoothing, so it does the same work).
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+import warnings
+
+import numpy as np
+import torch
+
+from ddpg_sac_lite import make_config, make_env
+from ddpg_sac_lite.buffer import ReplayBuffer
+from ddpg_sac_lite.train import machine_info, make_agent
+
+ENV = "Walker2d-v4"
+FILL = 20_000
+
+
+def walker_transitions(n: int, seed: int = 0):
+    env = make_env(ENV)
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    out = []
+    for _ in range(n):
+        a = rng.uniform(-1, 1, 6)
+        nxt, r, term, trunc, _ = env.step(a)
+        out.append((obs, a, r, nxt, float(term)))
+        obs = env.reset()[0] if term or trunc else nxt
+    return out
+
+
+def ours(algo: str, data, precision: str):
+    config = make_config(algo, ENV, "paper", update_every=1, precision=precision)
+    torch.manual_seed(0)
+    agent = make_agent(config, 17, 6)
+    buf = ReplayBuffer(17, 6, config.buffer_size, seed=0)
+    for t in data:
+        buf.add(*t)
+    agent.update(buf.sample(256))
+    agent.update(buf.sample(256))
+
+    def run(n):
+        for _ in range(n):
+            agent.update(buf.sample(256))
+    return run, agent, buf
+
+
+def sb3(algo: str, data):
+    from stable_baselines3 import DDPG, SAC
+    env = make_env(ENV)
+    common = dict(buffer_size=100_000, batch_size=256, learning_starts=0, device="cpu", verbose=0, seed=0)
+    if algo == "sac":
+        model = SAC("MlpPolicy", env, ent_coef=0.5, policy_kwargs=dict(net_arch=[256, 256]), **common)
+    else:
+        model = DDPG("MlpPolicy", env, policy_kwargs=dict(net_arch=[400, 300], n_critics=2 if algo == "twin-ddpg" else 1),
+                     **common)
+    for obs, a, r, nxt, d in data:
+        model.replay_buffer.add(obs[None], nxt[None], a[None], np.array([r]), np.array([d]), [{}])
+    model.train(gradient_steps=2, batch_size=256)
+
+    def run(n):
+        model.train(gradient_steps=n, batch_size=256)
+    return run
+
+
+def timed(run, n: int) -> float:
+    start = time.perf_counter()
+    run(n)
+    return n / (time.perf_counter() - start)
+
+
+def matmul_peak(dtype=torch.float32) -> float:
+    """GFLOP/s of the largest layer's forward matmul shape (256 x 300 x 400), median of 5."""
+    a, b = torch.randn(256, 300, dtype=dtype), torch.randn(300, 400, dtype=dtype)
+    for _ in range(20):
+        a @ b
+    rates = []
+    for _ in range(5):
+        start = time.perf_counter()
+        for _ in range(200):
+            a @ b
+        rates.append(2 * 256 * 300 * 400 * 200 / (time.perf_counter() - start) / 1e9)
+    return statistics.median(rates)
+
+
+def update_flops(agent, buf) -> float:
+    from torch.utils.flop_counter import FlopCounterMode
+    with FlopCounterMode(display=False) as counter:
+        agent.update(buf.sample(256))
+    return float(counter.get_total_flops())
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--reps", type=int, default=5)
+    p.add_argument("--updates", type=int, default=300)
+    p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--precision", nargs="+", default=["fp32", "bf16"])
+    p.add_argument("--algos", nargs="+", default=["sac", "ddpg", "twin-ddpg"])
+    args = p.parse_args()
+    warnings.filterwarnings("ignore")
+    info = machine_info()
+    print(f"machine: {info['cpu']}, {info['cpu_count']} cores, torch {info['torch']}")
+    data = walker_transitions(FILL)
+    rows = []
+    for threads in args.threads:
+        torch.set_num_threads(threads)
+        peak = matmul_peak()
+        peak_bf16 = matmul_peak(torch.bfloat16)
+        print(f"\n{threads} thread(s): matmul peak fp32 {peak:.0f} GFLOP/s, bf16 {peak_bf16:.0f} GFLOP/s")
+        for algo in args.algos:
+            peer = sb3(algo, data)
+            mine = {prec: ours(algo, data, prec) for prec in args.precision}
+            rates = {"sb3": []} | {prec: [] for prec in args.precision}
+            for _ in range(args.reps):  # alternate, so that drifts of the machine hit both alike
+                rates["sb3"].append(timed(peer, args.updates))
+                for prec in args.precision:
+                    rates[prec].append(timed(mine[prec][0], args.updates))
+            med = {k: statistics.median(v) for k, v in rates.items()}
+            gflop = update_flops(mine[args.precision[0]][1], mine[args.precision[0]][2]) / 1e9
+            for prec in args.precision:
+                row = {"threads": threads, "algo": algo, "precision": prec, "ours": med[prec], "sb3": med["sb3"],
+                       "ratio": med[prec] / med["sb3"], "gflops": gflop * med[prec],
+                       "peak": peak if prec == "fp32" else peak_bf16}
+                rows.append(row)
+                print(f"  {algo:10s} {prec}: ours {row['ours']:6.1f} upd/s | SB3 {row['sb3']:6.1f} upd/s | "
+                      f"ratio {row['ratio']:.2f}x | {gflop:.2f} GFLOP/update -> {row['gflops']:.0f} GFLOP/s "
+                      f"({100 * row['gflops'] / row['peak']:.0f}% of the {prec} matmul peak)")
+    print("\n| threads | algorithm | precision | ddpg_sac_lite (updates/s) | SB3 2.9.2 (updates/s) | ratio |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for r in rows:
+        print(f"| {r['threads']} | {r['algo']} | {r['precision']} | {r['ours']:.0f} | {r['sb3']:.0f} | {r['ratio']:.2f}x |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,115 @@
+"""Reading committed runs: per-algorithm summaries with bootstrap intervals, and the paper's claims as tests."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .plotting import aligned, bootstrap_ci
+from .train import load_run
+
+ORDER = ["ddpg", "twin-ddpg", "sac"]
+
+PUBLISHED = pd.DataFrame([
+    # source, algorithm, value, what was measured, budget, env version
+    ("the paper's code (1 seed)", "ddpg", 3467, "best test return", "15k episodes (about 4M steps)", "v4"),
+    ("the paper's code (1 seed)", "twin-ddpg", 4688, "best test return", "15k episodes (about 8M steps)", "v4"),
+    ("the paper's code (1 seed)", "sac", 4361, "best test return", "15k episodes (about 12M steps)", "v4"),
+    ("TD3 paper, Table 2", "ddpg", 1521, "max average return", "1M steps", "v1"),
+    ("TD3 paper, Table 2 (DDPG + clipped double-Q)", "twin-ddpg", 3979, "max average return", "1M steps", "v1"),
+    ("CleanRL", "ddpg", 1240, "training return (± 390)", "1M steps", "v4"),
+    ("CleanRL", "sac", 3591, "training return (± 911)", "1M steps", "v4"),
+    ("SB3 RL Zoo", "sac", 3863, "return (± 254)", "1M steps", "v3"),
+], columns=["source", "algo", "value", "measure", "budget", "env"])
+"""Published reference points, as their sources report them (not measured here)."""
+
+
+def load_results(root: str | Path) -> dict[str, list[pd.DataFrame]]:
+    """{algo: [progress DataFrame per seed]} for every run directory under root (root/ALGO/seedS/)."""
+    groups: dict[str, list[pd.DataFrame]] = {}
+    for progress in sorted(Path(root).glob("*/seed*/progress.csv")):
+        meta, history = load_run(progress.parent)
+        if len(history):
+            groups.setdefault(meta["config"]["algo"], []).append(history)
+    return {a: groups[a] for a in ORDER if a in groups}
+
+
+def common_step(groups: dict[str, list[pd.DataFrame]]) -> int:
+    """The last step that every run of every algorithm has reached: comparisons are made there."""
+    return int(min(h["step"].max() for hs in groups.values() for h in hs))
+
+
+def window_mean(history: pd.DataFrame, column: str, until: int, last: int = 5) -> float:
+    """Mean of the column over the last `last` rows up to step `until` (an average, not one noisy point)."""
+    rows = history[history["step"] <= until].tail(last)
+    return float(rows[column].mean())
+
+
+def summary(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
+    """Per algorithm: final (mean of the last 5 evaluations up to `until`) and best test return, mean and 95% CI."""
+    until = until or common_step(groups)
+    rows = []
+    for algo, histories in groups.items():
+        final = np.array([window_mean(h, "test_return", until) for h in histories])
+        best = np.array([h.loc[h["step"] <= until, "test_return"].max() for h in histories])
+        train = np.array([window_mean(h, "train_return", until) for h in histories])
+        row = {"algo": algo, "seeds": len(histories), "step": until}
+        for name, values in [("final_test", final), ("best_test", best), ("final_train", train)]:
+            mean, lo, hi = bootstrap_ci(values[:, None])
+            row.update({name: float(mean[0]), f"{name}_lo": float(lo[0]), f"{name}_hi": float(hi[0])})
+        rows.append(row)
+    return pd.DataFrame(rows).set_index("algo")
+
+
+def overestimation(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
+    """Per algorithm: mean critic estimate q_pred and Monte Carlo return mc_return over the last 5 evaluations."""
+    until = until or common_step(groups)
+    rows = []
+    for algo, histories in groups.items():
+        q = np.mean([window_mean(h, "q_pred", until) for h in histories])
+        mc = np.mean([window_mean(h, "mc_return", until) for h in histories])
+        rows.append({"algo": algo, "q_pred": q, "mc_return": mc, "ratio": q / mc if mc else np.nan})
+    return pd.DataFrame(rows).set_index("algo")
+
+
+def trend(histories: list[pd.DataFrame], column: str, until: int) -> float:
+    """Least-squares slope of the seed-mean of `column` over the second half of training, per 100k steps."""
+    steps, values = aligned([h[h["step"] <= until] for h in histories], column)
+    half = steps >= steps[-1] / 2
+    if half.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(steps[half] / 1e5, values.mean(axis=0)[half], 1)[0])
+
+
+def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
+    """The paper's claims, each with the numbers that test it and a verdict from our data."""
+    until = until or common_step(groups)
+    s = summary(groups, until)
+    have = set(s.index)
+    out = []
+
+    def add(claim, numbers, holds):
+        out.append({"claim": claim, "our numbers": numbers,
+                    "verdict": "not testable yet" if holds is None else ("supported" if holds else "not supported")})
+
+    if {"ddpg", "twin-ddpg", "sac"} <= have:
+        f = s["final_test"]
+        order = sorted(have, key=lambda a: -f[a])
+        add("SAC best, then twin DDPG, then DDPG (test return)",
+            " > ".join(f"{a} {f[a]:.0f}" for a in order), order == ["sac", "twin-ddpg", "ddpg"])
+    if {"ddpg", "twin-ddpg"} <= have:
+        ratio = s.loc["twin-ddpg", "final_test"] / s.loc["ddpg", "final_test"]
+        add("the double-Q trick about doubles DDPG's return", f"twin / DDPG = {ratio:.2f}", 1.5 <= ratio)
+    gaps = (s["final_test"] - s["final_train"])
+    add("test return above training return for every algorithm",
+        ", ".join(f"{a} {gaps[a]:+.0f}" for a in s.index), bool((gaps > 0).all()))
+    if "sac" in have and len(have) > 1:
+        add("the train-test gap is smallest for SAC", ", ".join(f"{a} {abs(gaps[a]):.0f}" for a in s.index),
+            bool(abs(gaps["sac"]) == abs(gaps).min()))
+    if "ddpg" in have:
+        la, ra = trend(groups["ddpg"], "actor_loss", until), trend(groups["ddpg"], "test_return", until)
+        add("DDPG's actor loss keeps falling while its return stalls",
+            f"second-half slopes per 100k steps: actor loss {la:+.1f}, test return {ra:+.0f}",
+            None if np.isnan(la) else bool(la < 0 and ra < 0.1 * s.loc["ddpg", "final_test"]))
+    return pd.DataFrame(out)

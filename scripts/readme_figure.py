@@ -1,0 +1,40 @@
+"""docs/overview.png, the README's picture: Walker2d-v4 frames of the committed SAC actor and the test-return curves
+of the committed runs. Run from the repository root: MUJOCO_GL=egl python scripts/readme_figure.py"""
+import os
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import torch  # noqa: E402
+
+from ddpg_sac_lite import analysis, make_config  # noqa: E402
+from ddpg_sac_lite.evaluate import render_frames  # noqa: E402
+from ddpg_sac_lite.plotting import plot_curves  # noqa: E402
+from ddpg_sac_lite.train import make_agent  # noqa: E402
+
+root = Path("results/walker2d-v4")
+groups = analysis.load_results(root)
+fig = plt.figure(figsize=(13, 3.4))
+grid = fig.add_gridspec(1, 6)
+agent = None
+actor_file = root / "sac" / "seed0" / "actor.pt"
+if actor_file.exists():
+    payload = torch.load(actor_file, map_location="cpu")
+    agent = make_agent(make_config("sac", "Walker2d-v4", "paper"), 17, 6)
+    agent.actor.load_state_dict(payload["actor"])
+for k, frame in enumerate(render_frames(agent, "Walker2d-v4", n_frames=4, every=15, seed=1)):
+    ax = fig.add_subplot(grid[0, k])
+    ax.imshow(frame[60:420, 40:440])
+    ax.axis("off")
+    ax.set_title(f"SAC, t = {15 * k}", fontsize=9)
+ax = fig.add_subplot(grid[0, 4:])
+plot_curves(ax, groups, "test_return", ylabel="test return")
+ax.set_title("Walker2d-v4: mean and 95% CI over seeds", fontsize=9)
+ax.legend(fontsize=8)
+fig.tight_layout()
+Path("docs").mkdir(exist_ok=True)
+fig.savefig("docs/overview.png", dpi=100)
+print("wrote docs/overview.png")

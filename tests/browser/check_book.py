@@ -1,0 +1,131 @@
+"""Check the built book in headless Chromium: math typeset, images present, no broken internal link, nothing remote.
+
+    python tests/browser/check_book.py _build/html [--screenshots DIR]
+
+For every chapter page, Chromium loads the page from disk, runs its JavaScript (MathJax from the book's own
+_static folder), and dumps the resulting DOM; the check then counts typeset formulas (mjx-container) against the
+page's math elements and looks for MathJax errors. Images and links are checked against the files of the build.
+Exit status 1 on any failure, with one line per problem.
+"""
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+SKIP = {"genindex.html", "search.html", "py-modindex.html"}
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--allow-file-access-from-files"]
+
+
+class Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.ids, self.links, self.images, self.scripts, self.math = set(), [], [], [], 0
+        self.typeset, self.errors = 0, 0
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if "id" in a:
+            self.ids.add(a["id"])
+        if tag == "a" and a.get("href"):
+            self.links.append(a["href"])
+        if tag == "img":
+            self.images.append(a.get("src", ""))
+        if tag == "script" and a.get("src"):
+            self.scripts.append(a["src"])
+        classes = (a.get("class") or "").split()
+        if "math" in classes and tag in ("span", "div"):
+            self.math += 1
+        if tag == "mjx-container":
+            self.typeset += 1
+        if tag == "mjx-merror":
+            self.errors += 1
+
+
+def parse(text: str) -> Page:
+    p = Page()
+    p.feed(text)
+    return p
+
+
+def chromium() -> str:
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        if shutil.which(name):
+            return shutil.which(name)
+    sys.exit("chromium not found: install Debian's chromium (apt-get install chromium)")
+
+
+def rendered_dom(browser: str, page: Path, profile: str) -> str:
+    out = subprocess.run([browser, *FLAGS, f"--user-data-dir={profile}", "--virtual-time-budget=20000",
+                          "--dump-dom", page.resolve().as_uri()], capture_output=True, text=True, timeout=120)
+    return out.stdout
+
+
+def screenshot(browser: str, page: Path, png: Path, profile: str) -> None:
+    subprocess.run([browser, *FLAGS, f"--user-data-dir={profile}", "--virtual-time-budget=20000",
+                    "--window-size=1280,2200", "--hide-scrollbars", f"--screenshot={png.resolve()}",
+                    page.resolve().as_uri()], capture_output=True, timeout=120)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("html_dir", type=Path)
+    ap.add_argument("--screenshots", type=Path, help="also write a PNG of each page here")
+    args = ap.parse_args()
+    root = args.html_dir
+    pages = sorted(p for p in root.rglob("*.html") if p.name not in SKIP and "_static" not in p.parts)
+    if not pages:
+        print(f"no pages under {root}; build the book first (make book)")
+        return 1
+    browser = chromium()
+    problems, total_math = [], 0
+    parsed = {p.resolve(): parse(p.read_text(encoding="utf-8")) for p in pages}
+    with tempfile.TemporaryDirectory() as profile:
+        for page in pages:
+            static = parsed[page.resolve()]
+            name = page.relative_to(root)
+            for src in static.scripts + static.images:
+                if urlparse(src).scheme in ("http", "https") or src.startswith("//"):
+                    problems.append(f"{name}: loads a remote resource {src}")
+            for src in static.images:
+                if src.startswith("data:"):
+                    continue
+                target = (page.parent / unquote(urlparse(src).path)).resolve()
+                if not target.exists() or target.stat().st_size == 0:
+                    problems.append(f"{name}: image {src} is missing")
+            for href in static.links:
+                url = urlparse(href)
+                if url.scheme or href.startswith("mailto:"):
+                    continue
+                target = (page.parent / unquote(url.path)).resolve() if url.path else page.resolve()
+                if not target.exists():
+                    problems.append(f"{name}: broken link {href}")
+                elif url.fragment and target.suffix == ".html":
+                    ids = parsed.get(target) or parse(target.read_text(encoding="utf-8"))
+                    if url.fragment not in ids.ids:
+                        problems.append(f"{name}: link {href} points to a missing anchor")
+            if static.math:
+                dom = parse(rendered_dom(browser, page, profile))
+                total_math += static.math
+                if dom.typeset < static.math:
+                    problems.append(f"{name}: {static.math} math elements but only {dom.typeset} typeset by MathJax")
+                if dom.errors:
+                    problems.append(f"{name}: {dom.errors} MathJax errors")
+            if args.screenshots:
+                args.screenshots.mkdir(parents=True, exist_ok=True)
+                screenshot(browser, page, args.screenshots / (str(name).replace("/", "__") + ".png"), profile)
+    for p in problems:
+        print("FAIL", p)
+    print(f"checked {len(pages)} pages, {total_math} math elements: {len(problems)} problems")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
