@@ -3,7 +3,7 @@ author: ddpg_sac_lite
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, "**.ipynb_checkpoints", results, benchmarks, tests, README.md, .book_deps]
+exclude_patterns: [_build, .venv, .pytest_cache, "**/.pytest_cache", docs, scripts, "**.ipynb_checkpoints", results, benchmarks, tests, README.md, .book_deps]
 
 execute:
   execute_notebooks: cache

@@ -1,6 +1,8 @@
 """Environments: creation with clear errors, and the map between policy actions in [-1, 1] and the env's Box."""
 from __future__ import annotations
 
+import warnings
+
 import gymnasium as gym
 import numpy as np
 
@@ -11,7 +13,10 @@ class EnvError(ValueError):
 
 def make_env(env_id: str, render_mode: str | None = None) -> gym.Env:
     try:
-        env = gym.make(env_id, render_mode=render_mode)
+        with warnings.catch_warnings():
+            # The paper's environment is Walker2d-v4; gymnasium's notice that v5 exists is known and not repeated
+            warnings.filterwarnings("ignore", message=".*is out of date.*")
+            env = gym.make(env_id, render_mode=render_mode)
     except gym.error.Error as e:
         raise EnvError(f"unknown or unavailable environment id {env_id!r} ({e}); use a registered gymnasium id "
                        "with continuous actions, such as Walker2d-v4 or Pendulum-v1") from None
