@@ -42,8 +42,15 @@ def walker_transitions(n: int, seed: int = 0):
     return out
 
 
-def ours(algo: str, data, precision: str):
-    config = make_config(algo, ENV, "paper", update_every=1, precision=precision)
+VARIANTS = {"sac": ("sac", {}), "ddpg": ("ddpg", {}), "twin-ddpg": ("twin-ddpg", {}),
+            "twin-ddpg-q1": ("twin-ddpg", {"actor_q": "q1"})}
+"""twin-ddpg trains its actor on min(Q1, Q2), as the paper does; SB3's DDPG with n_critics=2 uses Q1 only, as
+twin-ddpg-q1 does: that row is the same work."""
+
+
+def ours(name: str, data, precision: str):
+    algo, extra = VARIANTS[name]
+    config = make_config(algo, ENV, "paper", update_every=1, precision=precision, **extra)
     torch.manual_seed(0)
     agent = make_agent(config, 17, 6)
     buf = ReplayBuffer(17, 6, config.buffer_size, seed=0)
@@ -58,8 +65,10 @@ def ours(algo: str, data, precision: str):
     return run, agent, buf
 
 
-def sb3(algo: str, data):
+def sb3(name: str, data):
+    algo = VARIANTS[name][0]
     from stable_baselines3 import DDPG, SAC
+    from stable_baselines3.common.logger import configure
     env = make_env(ENV)
     common = dict(buffer_size=100_000, batch_size=256, learning_starts=0, device="cpu", verbose=0, seed=0)
     if algo == "sac":
@@ -67,6 +76,7 @@ def sb3(algo: str, data):
     else:
         model = DDPG("MlpPolicy", env, policy_kwargs=dict(net_arch=[400, 300], n_critics=2 if algo == "twin-ddpg" else 1),
                      **common)
+    model.set_logger(configure(None, []))  # train() logs; a silent logger, as learn() would set up
     for obs, a, r, nxt, d in data:
         model.replay_buffer.add(obs[None], nxt[None], a[None], np.array([r]), np.array([d]), [{}])
     model.train(gradient_steps=2, batch_size=256)
@@ -109,7 +119,7 @@ def main() -> None:
     p.add_argument("--updates", type=int, default=300)
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("--precision", nargs="+", default=["fp32", "bf16"])
-    p.add_argument("--algos", nargs="+", default=["sac", "ddpg", "twin-ddpg"])
+    p.add_argument("--algos", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
     args = p.parse_args()
     warnings.filterwarnings("ignore")
     info = machine_info()
@@ -136,7 +146,7 @@ def main() -> None:
                        "ratio": med[prec] / med["sb3"], "gflops": gflop * med[prec],
                        "peak": peak if prec == "fp32" else peak_bf16}
                 rows.append(row)
-                print(f"  {algo:10s} {prec}: ours {row['ours']:6.1f} upd/s | SB3 {row['sb3']:6.1f} upd/s | "
+                print(f"  {algo:12s} {prec}: ours {row['ours']:6.1f} upd/s | SB3 {row['sb3']:6.1f} upd/s | "
                       f"ratio {row['ratio']:.2f}x | {gflop:.2f} GFLOP/update -> {row['gflops']:.0f} GFLOP/s "
                       f"({100 * row['gflops'] / row['peak']:.0f}% of the {prec} matmul peak)")
     print("\n| threads | algorithm | precision | ddpg_sac_lite (updates/s) | SB3 2.9.2 (updates/s) | ratio |")

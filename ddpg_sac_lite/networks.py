@@ -80,11 +80,13 @@ class CriticEnsemble(nn.Module):
             self.weights.append(nn.Parameter(torch.empty(n, fan_in, fan_out).uniform_(-bound, bound)))
             self.biases.append(nn.Parameter(torch.empty(n, 1, fan_out).uniform_(-bound, bound)))
 
-    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        x = torch.cat([obs, act], dim=-1).expand(self.n, -1, -1)
+    def forward(self, obs: torch.Tensor, act: torch.Tensor, first: int | None = None) -> torch.Tensor:
+        """Q_i(s, a) for every critic i, or only for the first `first` critics (TD3's actor needs Q_1 alone)."""
+        n = self.n if first is None else first
+        x = torch.cat([obs, act], dim=-1).expand(n, -1, -1)
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases)):
-            x = torch.baddbmm(b, x, w)
+            x = torch.baddbmm(b[:n], x, w[:n])
             if i < last:
                 x = torch.relu(x)
         return x.squeeze(-1)
