@@ -27,7 +27,7 @@ if actor_file.exists():
     agent.actor.load_state_dict(payload["actor"])
 for k, frame in enumerate(render_frames(agent, "Walker2d-v4", n_frames=4, every=15, seed=1)):
     ax = fig.add_subplot(grid[0, k])
-    ax.imshow(frame[60:420, 40:440])
+    ax.imshow(frame[140:430, 110:370])
     ax.axis("off")
     ax.set_title(f"SAC, t = {15 * k}", fontsize=9)
 ax = fig.add_subplot(grid[0, 4:])

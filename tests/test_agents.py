@@ -102,3 +102,13 @@ def test_walker_falls_are_terminations():
     trainer.run()
     d = trainer.buffer.storage["terminated"][: len(trainer.buffer)]
     assert d.sum() == trainer.state.episode >= 2  # every finished random episode ended by falling
+
+
+def test_td3_actor_objective_uses_q1_only():
+    torch.manual_seed(0)
+    agent = make_agent(make_config("twin-ddpg", "Pendulum-v1", "quick", actor_q="q1"), 3, 1)
+    obs = torch.randn(16, 3)
+    loss, _ = agent.actor_loss(obs)
+    with torch.no_grad():
+        q = agent.critic(obs, agent.actor(obs))
+    assert torch.allclose(loss, -q[0].mean()) and not torch.allclose(loss, -q.min(0).values.mean())
