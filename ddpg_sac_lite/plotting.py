@@ -1,6 +1,7 @@
 """Learning curves: the mean over seeds with a 95% bootstrap confidence interval, read from progress files."""
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -12,9 +13,11 @@ def bootstrap_ci(samples: np.ndarray, n_boot: int = 2000, level: float = 0.95, s
     samples = np.asarray(samples, dtype=float)
     rng = np.random.default_rng(seed)
     idx = rng.integers(0, samples.shape[0], size=(n_boot, samples.shape[0]))
-    means = np.nanmean(samples[idx], axis=1)
-    lo, hi = np.nanpercentile(means, [100 * (1 - level) / 2, 100 * (1 + level) / 2], axis=0)
-    return np.nanmean(samples, axis=0), lo, hi
+    with warnings.catch_warnings():  # a point no run has logged yet (NaN) stays NaN, silently
+        warnings.simplefilter("ignore", RuntimeWarning)
+        means = np.nanmean(samples[idx], axis=1)
+        lo, hi = np.nanpercentile(means, [100 * (1 - level) / 2, 100 * (1 + level) / 2], axis=0)
+        return np.nanmean(samples, axis=0), lo, hi
 
 
 def aligned(histories: list[pd.DataFrame], column: str) -> tuple[np.ndarray, np.ndarray]:
