@@ -1,8 +1,8 @@
 """Each algorithm learns Pendulum-v1 at a small budget (quick preset: 64-64 networks, one update per step).
 
 Baseline: a uniformly random policy scores about -1200 on Pendulum-v1 (measured below, not assumed).
-Seen on a 2-core CPU at 6000 steps: DDPG -149, twin DDPG -150, SAC -149 (test return, 5 episodes), each in
-about 15 s. The pass mark, -400, is far above the random baseline and well below a solved pendulum (-150).
+Seen on the 2-core development CPU at 6000 steps, seed 0 (final test return over 5 episodes): DDPG -149.3,
+twin DDPG -150.1, SAC -148.5, in 25-33 s each with other jobs running beside. The pass mark, -400, is far above the random baseline and well below a solved pendulum (-150).
 """
 import numpy as np
 import pytest
