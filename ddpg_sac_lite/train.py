@@ -183,6 +183,7 @@ class Trainer:
             f.write(json.dumps(line) + "\n")
 
     def _save_checkpoint(self) -> None:
+        self._update_wall_time()
         self.state.last_checkpoint_step = self.state.step
         agent = self.agent
         payload = {
@@ -246,53 +247,22 @@ class Trainer:
         resume continues exactly (used to advance many long runs in turns).
         """
         cfg, st = self.config, self.state
-        bar = None
-        if self.progress_bar:
-            from tqdm.auto import tqdm
-            bar = tqdm(total=cfg.total_steps, initial=st.step, unit="step", dynamic_ncols=True)
-        session_start, wall_at_start = time.perf_counter(), st.wall_time_s
-        last_check = st.step
+        self._session_start, self._wall_at_start, self._last_check = time.perf_counter(), st.wall_time_s, st.step
+        bar = self._progress_bar()
         while st.step < cfg.total_steps:
-            # -- act --
-            if st.step < cfg.warmup_steps:
-                action = self.action_rng.uniform(-1.0, 1.0, self.agent.act_dim)
-            else:
-                with torch.no_grad():
-                    obs_t = torch.as_tensor(self.obs, dtype=torch.float32, device=self.device)
-                    action = self.agent.explore(obs_t).cpu().numpy()
-            next_obs, reward, terminated, truncated, _ = self.env.step(self.scaler.to_env(action))
-            self.buffer.add(self.obs, action, reward, next_obs, float(terminated))  # d = terminated, never truncated
-            self.obs = next_obs
-            self.episode_return += float(reward)
-            st.step += 1
-            # -- learn --
+            done = self._collect_step()
             if st.step > cfg.warmup_steps and st.step % cfg.update_every == 0 and len(self.buffer) >= cfg.batch_size:
-                t0 = time.perf_counter()
-                stats = self.agent.update(self.buffer.sample(cfg.batch_size))
-                st.window_update_time += time.perf_counter() - t0
-                for k, v in stats.items():
-                    st.window_stats[k] = st.window_stats.get(k, 0.0) + v
-                st.window_updates += 1
-                st.updates += 1
-            # -- episode end, progress row, checkpoint; in this order, so a resumed run repeats exactly --
-            done = terminated or truncated
+                self._update()
+            # episode end, progress row, checkpoint: in this order, so that a resumed run repeats exactly
             if done:
-                st.episode += 1
-                st.window_returns.append(self.episode_return)
-                self._check_finite(last_check)
-                last_check = st.step
-                if bar is not None:
-                    bar.set_postfix(episode_return=f"{self.episode_return:.0f}", updates_per_s=self._ups(),
-                                    refresh=False)
+                self._end_episode(bar)
             if st.step % cfg.eval_every == 0 or st.step == cfg.total_steps:
-                self._check_finite(last_check)
-                st.wall_time_s = wall_at_start + time.perf_counter() - session_start
+                self._check_finite()
                 self._log_row()
             if done:
                 pause = pause_at is not None and st.step >= pause_at
                 due = st.step - st.last_checkpoint_step >= cfg.checkpoint_every or st.step == cfg.total_steps
                 if self.run_dir is not None and (due or pause):
-                    st.wall_time_s = wall_at_start + time.perf_counter() - session_start
                     self._save_checkpoint()
                 self._start_episode()
                 if pause:
@@ -308,11 +278,56 @@ class Trainer:
             self._save_actor()
         return self.agent, pd.DataFrame(self.history, columns=COLUMNS)
 
+    def _collect_step(self) -> bool:
+        """One environment step with the behaviour policy; the transition goes to the buffer. True at an episode end."""
+        if self.state.step < self.config.warmup_steps:
+            action = self.action_rng.uniform(-1.0, 1.0, self.agent.act_dim)
+        else:
+            with torch.no_grad():
+                obs = torch.as_tensor(self.obs, dtype=torch.float32, device=self.device)
+                action = self.agent.explore(obs).cpu().numpy()
+        next_obs, reward, terminated, truncated, _ = self.env.step(self.scaler.to_env(action))
+        self.buffer.add(self.obs, action, reward, next_obs, float(terminated))  # d = terminated, never truncated
+        self.obs = next_obs
+        self.episode_return += float(reward)
+        self.state.step += 1
+        return terminated or truncated
+
+    def _update(self) -> None:
+        """One agent update on a sampled batch; its statistics are summed on the device, without a host sync."""
+        st = self.state
+        start = time.perf_counter()
+        stats = self.agent.update(self.buffer.sample(self.config.batch_size))
+        st.window_update_time += time.perf_counter() - start
+        for k, v in stats.items():
+            st.window_stats[k] = st.window_stats.get(k, 0.0) + v
+        st.window_updates += 1
+        st.updates += 1
+
+    def _end_episode(self, bar) -> None:
+        st = self.state
+        st.episode += 1
+        st.window_returns.append(self.episode_return)
+        self._check_finite()
+        if bar is not None:
+            bar.set_postfix(episode_return=f"{self.episode_return:.0f}", updates_per_s=self._ups(), refresh=False)
+
+    def _progress_bar(self):
+        if not self.progress_bar:
+            return None
+        from tqdm.auto import tqdm
+        return tqdm(total=self.config.total_steps, initial=self.state.step, unit="step", dynamic_ncols=True)
+
+    def _update_wall_time(self) -> None:
+        self.state.wall_time_s = self._wall_at_start + time.perf_counter() - self._session_start
+
     def _ups(self) -> str:
         st = self.state
         return f"{st.window_updates / st.window_update_time:.0f}" if st.window_update_time > 0 else "-"
 
-    def _check_finite(self, since_step: int) -> None:
+    def _check_finite(self) -> None:
+        """Stop on a NaN/Inf loss: one host sync per episode end and per progress row, not per update."""
+        since_step, self._last_check = self._last_check, self.state.step
         bad = [k for k, v in self.state.window_stats.items() if not torch.isfinite(torch.as_tensor(v)).all()]
         if bad:
             kept = (f"the last good checkpoint (step {self.state.last_checkpoint_step}) is kept in "
@@ -323,6 +338,7 @@ class Trainer:
                                    "or check the rewards for NaN")
 
     def _log_row(self) -> None:
+        self._update_wall_time()
         st, cfg = self.state, self.config
         ev = evaluate(self.agent, self.eval_env, cfg.eval_episodes, seed=EVAL_SEED_OFFSET + 1000 * cfg.seed,
                       gamma=cfg.gamma)

@@ -153,3 +153,15 @@ def test_reproduce_is_idempotent(tmp_path, capsys):
     second = capsys.readouterr().out
     assert "start " not in second and second.count("finished") == 4  # the table, printed before and after
     assert {p: p.read_bytes() for p in tmp_path.rglob("progress.csv")} == before
+
+
+def test_pause_then_resume_equals_uninterrupted(tmp_path):
+    """--pause-at, which `reproduce` uses to advance runs in turns, stops at an episode end and resumes exactly."""
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **SMALL)
+    train(cfg, run_dir=tmp_path / "full")
+    _, paused = train(cfg, run_dir=tmp_path / "part", pause_at=1100)
+    assert paused["step"].max() == 1000 and not (tmp_path / "part" / "actor.pt").read_bytes() == b""
+    train(cfg, run_dir=tmp_path / "part", resume=True)
+    assert progress(tmp_path / "part").equals(progress(tmp_path / "full"))
+    segments = (tmp_path / "part" / "segments.jsonl").read_text().splitlines()
+    assert [json.loads(s)["from_step"] for s in segments] == [0, 1200]
