@@ -31,7 +31,6 @@ class OffPolicyAgent(torch.nn.Module):
 
     @staticmethod
     def _adam(params, lr: float, weight_decay: float) -> torch.optim.Adam:
-        params = list(params)
         # the fused kernel does all parameters in one pass; it exists for CPU and CUDA tensors
         return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=True)
 
@@ -65,6 +64,7 @@ class OffPolicyAgent(torch.nn.Module):
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One gradient step of critics and actor and one soft update. Returns detached tensors (no host sync)."""
+        # critics: regress onto the target, eq. (2) for DDPG, eq. (9)-(10) for SAC
         with self.autocast():
             with torch.no_grad():
                 y = self.td_target(batch)
@@ -72,12 +72,13 @@ class OffPolicyAgent(torch.nn.Module):
             critic_loss = self.critic_loss_scale * bellman_loss(q.float(), y.float())
         self._step(self.critic_optimizer, critic_loss)
 
+        # actor: climb the frozen critics, eq. (4) for DDPG, eq. (13) for SAC
         with self.autocast(), frozen(self.critic):
             actor_loss, info = self.actor_loss(batch.obs)
         self._step(self.actor_optimizer, actor_loss)
         self.after_actor_step(info)
 
-        for target, online in self.target_pairs():
+        for target, online in self.target_pairs():  # targets follow, eq. (5)
             soft_update(target, online, self.config.tau)
         return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach(),
                 "q_mean": q.detach().float().mean(), **{k: v.detach() for k, v in info.items()}}
