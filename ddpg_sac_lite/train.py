@@ -166,6 +166,13 @@ class Trainer:
                 self._load_checkpoint()
                 self._log_segment()
                 return
+            progress = self.run_dir / "progress.csv"
+            logged = pd.read_csv(progress)["step"].max() if progress.exists() else 0
+            if logged > self.config.checkpoint_every:  # a checkpoint must have existed: it was lost, not never made
+                raise CheckpointError(f"--resume: {self.run_dir} has progress up to step {int(logged)} but no "
+                                      "checkpoint.pt (checkpoints are not committed to git), so it cannot continue "
+                                      "exactly. To retrain it from step 0 with the same seed, move the directory "
+                                      "away and rerun")
         self.run_dir.mkdir(parents=True, exist_ok=True)
         meta = {"config": self.config.to_dict(), "package_version": __version__, "git_commit": git_commit(),
                 "torch_version": torch.__version__, "machine": machine_info(), "command": sys.argv,

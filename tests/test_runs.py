@@ -165,3 +165,14 @@ def test_pause_then_resume_equals_uninterrupted(tmp_path):
     assert progress(tmp_path / "part").equals(progress(tmp_path / "full"))
     segments = (tmp_path / "part" / "segments.jsonl").read_text().splitlines()
     assert [json.loads(s)["from_step"] for s in segments] == [0, 1200]
+
+
+def test_resume_without_checkpoint_refuses_to_overwrite_progress(tmp_path):
+    """A committed run directory (progress.csv, no checkpoint.pt) is never silently restarted over its data."""
+    cfg = make_config("sac", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 1000})
+    train(cfg, run_dir=tmp_path)
+    (tmp_path / "checkpoint.pt").unlink()
+    before = (tmp_path / "progress.csv").read_bytes()
+    with pytest.raises(CheckpointError, match="no checkpoint.pt"):
+        train(cfg.replace(total_steps=2000), run_dir=tmp_path, resume=True)
+    assert (tmp_path / "progress.csv").read_bytes() == before
