@@ -128,7 +128,7 @@ def cmd_reproduce(args) -> int:
         return 0
     target = min(args.steps, args.pause_at or args.steps)
     todo = [(a, s, d) for (a, s, d), r in zip(runs, rows) if r["state"] != "finished" and r["step"] < target]
-    running: list[tuple[subprocess.Popen, str]] = []
+    running: list[tuple[subprocess.Popen, str, object]] = []
     failures = 0
     while todo or running:
         while todo and len(running) < args.jobs:
@@ -143,11 +143,12 @@ def cmd_reproduce(args) -> int:
             d.mkdir(parents=True, exist_ok=True)
             log = open(d / "train.log", "a")
             print(f"start {algo} seed {seed}: {' '.join(cmd)}", flush=True)
-            running.append((subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), f"{algo} seed {seed}"))
+            running.append((subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), f"{algo} seed {seed}", log))
         time.sleep(5)
-        for proc, name in list(running):
+        for proc, name, log in list(running):
             if proc.poll() is not None:
-                running.remove((proc, name))
+                running.remove((proc, name, log))
+                log.close()
                 failures += proc.returncode != 0
                 print(f"{name}: exit {proc.returncode}", flush=True)
     print_status(runs, args.steps)
