@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass, fields
 
 ALGOS = ("ddpg", "twin-ddpg", "sac")
@@ -212,10 +211,6 @@ def parse_overrides(pairs: list[str]) -> dict:
                               f"{type(default).__name__ if default is not None else 'float'}") from None
         out[name] = value
     return out
-
-
-def config_json(config: Config) -> str:
-    return json.dumps(config.to_dict(), indent=2, sort_keys=True)
 
 
 __all__ = ["ALGOS", "Config", "ConfigError", "PRESETS", "make_config", "parse_overrides"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from .envs import ActionScaler
+from .envs import ActionScaler, make_env
 
 TAIL_MARGIN = 500
 """The last steps before a time-limit cut, whose Monte Carlo return is cut short, are left out of mc_return: 500
@@ -59,7 +59,6 @@ def evaluate(agent, env, episodes: int, seed: int, gamma: float | None = None) -
 @torch.no_grad()
 def render_frames(agent, env_id: str, n_frames: int = 6, every: int = 25, seed: int = 0) -> list[np.ndarray]:
     """RGB frames of the deterministic policy, one every `every` steps (MuJoCo needs MUJOCO_GL=egl headless)."""
-    from .envs import make_env
     env = make_env(env_id, render_mode="rgb_array")
     scaler = ActionScaler(env.action_space)
     obs, _ = env.reset(seed=seed)
