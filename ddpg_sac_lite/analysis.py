@@ -6,8 +6,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .plotting import aligned, bootstrap_ci
-from .train import load_run
+from .plotting import aligned, bootstrap_ci, group_runs
 
 ORDER = ["ddpg", "twin-ddpg", "sac"]
 
@@ -27,11 +26,7 @@ PUBLISHED = pd.DataFrame([
 
 def load_results(root: str | Path) -> dict[str, list[pd.DataFrame]]:
     """{algo: [progress DataFrame per seed]} for every run directory under root (root/ALGO/seedS/)."""
-    groups: dict[str, list[pd.DataFrame]] = {}
-    for progress in sorted(Path(root).glob("*/seed*/progress.csv")):
-        meta, history = load_run(progress.parent)
-        if len(history):
-            groups.setdefault(meta["config"]["algo"], []).append(history)
+    groups = group_runs(sorted(p.parent for p in Path(root).glob("*/seed*/progress.csv")))
     return {a: groups[a] for a in ORDER if a in groups}
 
 

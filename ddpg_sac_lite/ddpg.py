@@ -31,10 +31,11 @@ class DDPG(OffPolicyAgent):
 
     def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, dict]:
         """Eq. (4): ascend Q(s, mu_phi(s)); autograd applies the chain rule grad_a Q . grad_phi mu."""
+        action = self.actor(obs)
         if self.config.actor_q == "q1":
-            q = self.critic(obs, self.actor(obs), first=1)[0]
+            q = self.critic(obs, action, first=1)[0]
         else:
-            q = self.critic(obs, self.actor(obs)).min(dim=0).values
+            q = self.critic(obs, action).min(dim=0).values
         return dpg_actor_loss(q), {}
 
     def target_pairs(self):

@@ -27,6 +27,17 @@ def aligned(histories: list[pd.DataFrame], column: str) -> tuple[np.ndarray, np.
     return np.asarray(steps), values
 
 
+def group_runs(run_dirs) -> dict[str, list[pd.DataFrame]]:
+    """{algo: [progress DataFrame per run]} for the given run directories; runs with no row yet are left out."""
+    from .train import load_run
+    groups: dict[str, list[pd.DataFrame]] = {}
+    for d in run_dirs:
+        meta, history = load_run(d)
+        if len(history):
+            groups.setdefault(meta["config"]["algo"], []).append(history)
+    return groups
+
+
 def plot_curves(ax, groups: dict[str, list[pd.DataFrame]], column: str, ylabel: str | None = None) -> None:
     """One line per group (e.g. algorithm): mean over its histories and a shaded 95% bootstrap CI."""
     for label, histories in groups.items():
@@ -51,11 +62,7 @@ def plot_runs(run_dirs: list[str | Path], out: str | Path | None = None,
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .train import load_run
-    groups: dict[str, list[pd.DataFrame]] = {}
-    for d in run_dirs:
-        meta, history = load_run(d)
-        groups.setdefault(meta["config"]["algo"], []).append(history)
+    groups = group_runs(run_dirs)
     fig, axes = plt.subplots(1, len(columns), figsize=(4.2 * len(columns), 3.4), squeeze=False)
     for ax, column in zip(axes[0], columns):
         plot_curves(ax, groups, column)
