@@ -20,7 +20,7 @@ def discounted_returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
     return out
 
 
-@torch.no_grad()
+@torch.inference_mode()
 def evaluate(agent, env, episodes: int, seed: int, gamma: float | None = None) -> dict:
     """Run `episodes` deterministic episodes, env seeds seed, seed+1, ...
 
@@ -56,7 +56,7 @@ def evaluate(agent, env, episodes: int, seed: int, gamma: float | None = None) -
     return out
 
 
-@torch.no_grad()
+@torch.inference_mode()
 def render_frames(agent, env_id: str, n_frames: int = 6, every: int = 25, seed: int = 0) -> list[np.ndarray]:
     """RGB frames of the deterministic policy, one every `every` steps (MuJoCo needs MUJOCO_GL=egl headless)."""
     env = make_env(env_id, render_mode="rgb_array")

@@ -50,11 +50,16 @@ class SquashedGaussianActor(nn.Module):
         mean, log_std = self.head(self.trunk(obs)).chunk(2, dim=-1)
         return mean, log_std.clamp(self.log_std_min, self.log_std_max)
 
-    def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """A reparameterized action a = f_phi(eps; s), eq. (12), and its log-likelihood log pi(a|s), eq. (17)."""
+    def sample(self, obs: torch.Tensor, with_log_prob: bool = True) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """A reparameterized action a = f_phi(eps; s), eq. (12), and its log-likelihood log pi(a|s), eq. (17).
+
+        Acting needs no log-likelihood: with_log_prob=False skips it (same action, same random draw).
+        """
         mean, log_std = self.distribution_params(obs)
         eps = torch.randn_like(mean)
         u = mean + log_std.exp() * eps                                   # eq. (15)
+        if not with_log_prob:
+            return torch.tanh(u), None
         log_prob = gaussian_log_prob(eps, log_std) - tanh_log_det_jacobian(u)  # eq. (17)
         return torch.tanh(u), log_prob                                    # eq. (16)
 

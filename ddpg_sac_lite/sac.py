@@ -46,4 +46,4 @@ class SAC(OffPolicyAgent):
         info["alpha"] = self.alpha
 
     def explore(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.actor.sample(obs)[0]
+        return self.actor.sample(obs, with_log_prob=False)[0]

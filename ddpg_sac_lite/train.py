@@ -290,7 +290,7 @@ class Trainer:
         if self.state.step < self.config.warmup_steps:
             action = self.action_rng.uniform(-1.0, 1.0, self.agent.act_dim)
         else:
-            with torch.no_grad():
+            with torch.inference_mode():  # no autograd bookkeeping for acting
                 obs = torch.as_tensor(self.obs, dtype=torch.float32, device=self.device)
                 action = self.agent.explore(obs).cpu().numpy()
         next_obs, reward, terminated, truncated, _ = self.env.step(self.scaler.to_env(action))
@@ -389,18 +389,36 @@ def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
     return json.loads((run_dir / "config.json").read_text()), pd.read_csv(run_dir / "progress.csv")
 
 
-def load_agent(run_dir: str | Path, device: str = "cpu"):
-    """The agent of a run directory: final actor weights if present, else the checkpoint's agent."""
+def _untrained_agent(run_dir: Path, device: str):
     meta, _ = load_run(run_dir)
     config = Config.from_dict(meta["config"]).replace(device=device)
     env = make_env(config.env_id)
     agent = make_agent(config, env.observation_space.shape[0], env.action_space.shape[0])
     env.close()
+    return agent
+
+
+def load_committed_actor(run_dir: str | Path, device: str = "cpu"):
+    """(agent, step): the run's agent with the actor weights of actor.pt (critics untrained), and their step.
+
+    Reads only the files a run commits, so that every clone renders the same agent.
+    """
+    run_dir = Path(run_dir)
+    if not (run_dir / "actor.pt").exists():
+        raise CheckpointError(f"{run_dir} holds no actor.pt; train it first (it is written when a run pauses or ends)")
+    agent = _untrained_agent(run_dir, device)
+    payload = torch.load(run_dir / "actor.pt", map_location=device)
+    agent.actor.load_state_dict(payload["actor"])
+    return agent, int(payload["step"])
+
+
+def load_agent(run_dir: str | Path, device: str = "cpu"):
+    """The agent of a run directory: the whole checkpointed agent if checkpoint.pt is here, else the committed actor."""
     run_dir = Path(run_dir)
     if (run_dir / "checkpoint.pt").exists():
+        agent = _untrained_agent(run_dir, device)
         agent.load_state_dict(torch.load(run_dir / "checkpoint.pt", map_location=device, weights_only=False)["agent"])
-    elif (run_dir / "actor.pt").exists():  # a committed result: the actor alone (critics untrained)
-        agent.actor.load_state_dict(torch.load(run_dir / "actor.pt", map_location=device)["actor"])
-    else:
-        raise CheckpointError(f"{run_dir} holds neither checkpoint.pt nor actor.pt; train it first")
-    return agent
+        return agent
+    if (run_dir / "actor.pt").exists():
+        return load_committed_actor(run_dir, device)[0]
+    raise CheckpointError(f"{run_dir} holds neither checkpoint.pt nor actor.pt; train it first")

@@ -8,23 +8,18 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import torch  # noqa: E402
-
-from ddpg_sac_lite import analysis, make_config  # noqa: E402
+from ddpg_sac_lite import analysis  # noqa: E402
 from ddpg_sac_lite.evaluate import render_frames  # noqa: E402
 from ddpg_sac_lite.plotting import plot_curves  # noqa: E402
-from ddpg_sac_lite.train import make_agent  # noqa: E402
+from ddpg_sac_lite.train import load_committed_actor  # noqa: E402
 
 root = Path("results/walker2d-v4")
 groups = analysis.load_results(root)
 fig = plt.figure(figsize=(13, 3.4))
 grid = fig.add_gridspec(1, 6)
 agent = None
-actor_file = root / "sac" / "seed0" / "actor.pt"
-if actor_file.exists():
-    payload = torch.load(actor_file, map_location="cpu")
-    agent = make_agent(make_config("sac", "Walker2d-v4", "paper"), 17, 6)
-    agent.actor.load_state_dict(payload["actor"])
+if (root / "sac" / "seed0" / "actor.pt").exists():
+    agent, _ = load_committed_actor(root / "sac" / "seed0")
 for k, frame in enumerate(render_frames(agent, "Walker2d-v4", n_frames=4, every=15, seed=1)):
     ax = fig.add_subplot(grid[0, k])
     ax.imshow(frame[140:430, 110:370])

@@ -112,3 +112,15 @@ def test_td3_actor_objective_uses_q1_only():
     with torch.no_grad():
         q = agent.critic(obs, agent.actor(obs))
     assert torch.allclose(loss, -q[0].mean()) and not torch.allclose(loss, -q.min(0).values.mean())
+
+
+def test_sac_acting_without_log_prob_draws_the_same_action():
+    agent = make_agent(make_config("sac", "Pendulum-v1", "quick"), 3, 1)
+    obs = torch.randn(5, 3)
+    torch.manual_seed(1)
+    full, log_prob = agent.actor.sample(obs)
+    torch.manual_seed(1)
+    action, none = agent.actor.sample(obs, with_log_prob=False)
+    assert torch.equal(full, action) and none is None and log_prob.shape == (5,)
+    torch.manual_seed(1)
+    assert torch.equal(agent.explore(obs), full)  # the behaviour policy is this sample

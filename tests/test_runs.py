@@ -176,3 +176,18 @@ def test_resume_without_checkpoint_refuses_to_overwrite_progress(tmp_path):
     with pytest.raises(CheckpointError, match="no checkpoint.pt"):
         train(cfg.replace(total_steps=2000), run_dir=tmp_path, resume=True)
     assert (tmp_path / "progress.csv").read_bytes() == before
+
+
+def test_committed_actor_is_the_trained_actor(tmp_path):
+    """What a clone gets (actor.pt alone) acts like the finished run's agent; load_agent falls back to it."""
+    from ddpg_sac_lite.train import load_agent, load_committed_actor
+    cfg = make_config("sac", "Pendulum-v1", "quick", **dict(SMALL, total_steps=1000))
+    trained, _ = train(cfg, run_dir=tmp_path)
+    (tmp_path / "checkpoint.pt").unlink()  # checkpoints stay out of git
+    agent, step = load_committed_actor(tmp_path)
+    obs = torch.randn(4, 3)
+    assert step == 1000 and torch.equal(agent.act(obs), trained.act(obs))
+    assert torch.equal(load_agent(tmp_path).act(obs), trained.act(obs))
+    (tmp_path / "actor.pt").unlink()
+    with pytest.raises(CheckpointError, match="train it first"):
+        load_committed_actor(tmp_path)
