@@ -87,12 +87,13 @@ class CriticEnsemble(nn.Module):
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor, first: int | None = None) -> torch.Tensor:
         """Q_i(s, a) for every critic i, or only for the first `first` critics (TD3's actor needs Q_1 alone)."""
-        n = self.n if first is None else first
-        x = torch.cat([obs, act], dim=-1).expand(n, -1, -1)
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
-            x = torch.baddbmm(b[:n], x, w[:n])
-            if i < last:
+        layers = list(zip(self.weights, self.biases))
+        if first is not None:  # slice only when asked: the backward of a slice writes a zero-filled full-size copy
+            layers = [(w[:first], b[:first]) for w, b in layers]
+        x = torch.cat([obs, act], dim=-1).expand(len(layers[0][0]), -1, -1)
+        for i, (w, b) in enumerate(layers):
+            x = torch.baddbmm(b, x, w)
+            if i < len(layers) - 1:
                 x = torch.relu(x)
         return x.squeeze(-1)
 
