@@ -51,6 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE")
     rp.add_argument("--pause-at", type=int, metavar="STEP",
                     help="advance every run to STEP only (checkpointed), so that all runs progress in turns")
+    rp.add_argument("--every", type=int, metavar="STEPS",
+                    help="advance all runs together, in rounds of STEPS steps (the slowest run of a round starts "
+                         "first), so that stopping at any time leaves them at similar steps")
     rp.add_argument("--status", action="store_true", help="print the table of run states and exit")
     return parser
 
@@ -98,14 +101,16 @@ def cmd_plot(args) -> int:
 def run_status(run_dir: Path, total_steps: int) -> dict:
     import pandas as pd
     if not (run_dir / "progress.csv").exists():
-        return {"state": "missing", "step": 0, "test_return": float("nan"), "eta_h": float("nan")}
+        return {"state": "missing", "step": 0, "test_return": float("nan"), "seconds_per_step": 0.0,
+                "eta_h": float("nan")}
     progress = pd.read_csv(run_dir / "progress.csv")
     step = int(progress["step"].iloc[-1]) if len(progress) else 0
     finished = step >= total_steps
-    rate = step / progress["wall_time_s"].iloc[-1] if len(progress) and progress["wall_time_s"].iloc[-1] > 0 else 0
+    seconds_per_step = progress["wall_time_s"].iloc[-1] / step if step else 0.0
     return {"state": "finished" if finished else "partial", "step": step,
             "test_return": float(progress["test_return"].iloc[-1]) if len(progress) else float("nan"),
-            "eta_h": 0.0 if finished else ((total_steps - step) / rate / 3600 if rate else float("nan"))}
+            "seconds_per_step": seconds_per_step,
+            "eta_h": 0.0 if finished else ((total_steps - step) * seconds_per_step / 3600 if step else float("nan"))}
 
 
 def print_status(runs: list[tuple[str, int, Path]], total_steps: int) -> list[dict]:
@@ -123,11 +128,28 @@ def cmd_reproduce(args) -> int:
     runs = [(algo, seed, out / algo / f"seed{seed}") for algo in args.algos for seed in args.seeds]
     for pair in args.overrides:  # fail before starting anything
         parse_overrides([pair])
+    if args.every is not None and args.every < 1:
+        raise ConfigError(f"--every {args.every}: a round needs a positive number of steps, e.g. --every 100000")
     rows = print_status(runs, args.steps)
     if args.status:
         return 0
-    target = min(args.steps, args.pause_at or args.steps)
-    todo = [(a, s, d) for (a, s, d), r in zip(runs, rows) if r["state"] != "finished" and r["step"] < target]
+    end = min(args.steps, args.pause_at or args.steps)
+    rounds = list(range(args.every, end, args.every)) + [end] if args.every else [end]
+    failures = 0
+    for target in rounds:
+        todo = [(a, s, d) for (a, s, d), r in zip(runs, rows) if r["state"] != "finished" and r["step"] < target]
+        if args.every:  # longest first, so that the round's last minutes keep every worker busy
+            slowness = {d: r["seconds_per_step"] for (_, _, d), r in zip(runs, rows)}
+            todo.sort(key=lambda run: -slowness[run[2]])
+        failures += _advance(todo, args, pause_at=target if target < args.steps else None)
+        rows = print_status(runs, args.steps)
+        if failures:
+            break
+    return 1 if failures else 0
+
+
+def _advance(todo: list[tuple[str, int, Path]], args, pause_at: int | None) -> int:
+    """Train the runs in todo, args.jobs at a time, each as its own resumable process; returns the failures."""
     running: list[tuple[subprocess.Popen, str, object]] = []
     failures = 0
     while todo or running:
@@ -138,8 +160,8 @@ def cmd_reproduce(args) -> int:
                    "--resume", "--no-progress", "--set", "threads=1"]
             for pair in args.overrides:
                 cmd += ["--set", pair]
-            if args.pause_at:
-                cmd += ["--pause-at", str(args.pause_at)]
+            if pause_at:
+                cmd += ["--pause-at", str(pause_at)]
             d.mkdir(parents=True, exist_ok=True)
             log = open(d / "train.log", "a")
             print(f"start {algo} seed {seed}: {' '.join(cmd)}", flush=True)
@@ -151,8 +173,7 @@ def cmd_reproduce(args) -> int:
                 log.close()
                 failures += proc.returncode != 0
                 print(f"{name}: exit {proc.returncode}", flush=True)
-    print_status(runs, args.steps)
-    return 1 if failures else 0
+    return failures
 
 
 def main(argv: list[str] | None = None) -> int:

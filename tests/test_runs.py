@@ -155,6 +155,26 @@ def test_reproduce_is_idempotent(tmp_path, capsys):
     assert {p: p.read_bytes() for p in tmp_path.rglob("progress.csv")} == before
 
 
+def test_reproduce_in_rounds_advances_all_runs_together(tmp_path, capsys):
+    """--every: every run reaches each round's step before any goes further; the result is an uninterrupted run's."""
+    common = ["--env", "Pendulum-v1", "--algos", "sac", "ddpg", "--seeds", "0", "--steps", "1200", "--jobs", "1",
+              "--set", "hidden_sizes=16,16", "--set", "warmup_steps=200", "--set", "eval_every=200",
+              "--set", "eval_episodes=1", "--set", "batch_size=32"]
+    assert main(["reproduce", "--out", str(tmp_path / "whole"), *common]) == 0
+    capsys.readouterr()
+    assert main(["reproduce", "--out", str(tmp_path / "rounds"), "--every", "600", *common]) == 0
+    out = capsys.readouterr().out
+    assert out.count("start ") == 4  # two runs, two rounds
+    order = [line.split(":")[0] for line in out.splitlines() if line.startswith("start ")]
+    assert order[:2] == ["start sac seed 0", "start ddpg seed 0"]  # round 1: no timings yet, the given order
+    at_600 = {a: pd.read_csv(tmp_path / "rounds" / a / "seed0" / "progress.csv").set_index("step").loc[600, "wall_time_s"]
+              for a in ["sac", "ddpg"]}
+    assert order[2] == f"start {max(at_600, key=at_600.get)} seed 0"  # round 2: the slower run first
+    for algo in ["sac", "ddpg"]:
+        assert progress(tmp_path / "rounds" / algo / "seed0").equals(progress(tmp_path / "whole" / algo / "seed0"))
+    assert main(["reproduce", "--out", str(tmp_path / "x"), "--every", "0", *common]) == 2
+
+
 def test_pause_then_resume_equals_uninterrupted(tmp_path):
     """--pause-at, which `reproduce` uses to advance runs in turns, stops at an episode end and resumes exactly."""
     cfg = make_config("ddpg", "Pendulum-v1", "quick", **SMALL)
