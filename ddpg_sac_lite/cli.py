@@ -1,4 +1,4 @@
-"""Command line: python -m ddpg_sac_lite {train, evaluate, plot, reproduce} --help."""
+"""Command line: python -m ddpg_sac_lite {train, evaluate, plot, verify, reproduce} --help."""
 from __future__ import annotations
 
 import argparse
@@ -41,6 +41,10 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="plot learning curves of one or more runs (mean and 95%% CI per algorithm)")
     pl.add_argument("run_dirs", nargs="+")
     pl.add_argument("--out", required=True, help="output image, e.g. curves.png")
+    vf = sub.add_parser("verify", help="retrain the first steps of a run from its config.json and compare with "
+                                       "its progress rows")
+    vf.add_argument("run_dir")
+    vf.add_argument("--steps", type=int, default=20_000, help="how many steps to retrain (default 20000)")
     rp = sub.add_parser("reproduce", help="the paper's comparison: every algorithm x seed, resumable")
     rp.add_argument("--out", default="results/walker2d-v4")
     rp.add_argument("--env", default="Walker2d-v4")
@@ -89,6 +93,33 @@ def cmd_evaluate(args) -> int:
           f"over {args.episodes} episodes; critic estimate {result['q_pred']:.1f} vs Monte Carlo return "
           f"{result['mc_return']:.1f}")
     return 0
+
+
+def cmd_verify(args) -> int:
+    """Same seed, same config, same machine type: the retrained rows must equal the stored ones (timings aside)."""
+    import tempfile
+
+    import numpy as np
+
+    from .config import Config
+    from .train import TIMING_COLUMNS, load_run, train
+    meta, stored = load_run(args.run_dir)
+    stored = stored[stored["step"] <= args.steps].drop(columns=TIMING_COLUMNS).reset_index(drop=True)
+    if stored.empty:
+        raise ConfigError(f"{args.run_dir} has no progress row at or before step {args.steps}; pass a larger --steps")
+    with tempfile.TemporaryDirectory() as tmp:
+        _, history = train(Config.from_dict(meta["config"]), run_dir=tmp, pause_at=args.steps, progress_bar=True)
+    again = history[history["step"] <= args.steps].drop(columns=TIMING_COLUMNS).reset_index(drop=True)
+    if again.equals(stored):
+        print(f"{args.run_dir}: the {len(stored)} rows up to step {int(stored['step'].iloc[-1]):,} are identical")
+        return 0
+    differ = ~((again == stored) | (again.isna() & stored.isna()))
+    row, column = np.argwhere(differ.to_numpy())[0]
+    name = stored.columns[column]
+    print(f"{args.run_dir}: first difference at step {int(stored['step'][row]):,}, column {name}: stored "
+          f"{stored[name][row]!r}, retrained {again[name][row]!r} (another CPU, torch build or commit can change "
+          f"the last bits of a float, and training amplifies them)")
+    return 1
 
 
 def cmd_plot(args) -> int:
@@ -179,7 +210,7 @@ def _advance(todo: list[tuple[str, int, Path]], args, pause_at: int | None) -> i
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return {"train": cmd_train, "evaluate": cmd_evaluate, "plot": cmd_plot,
+        return {"train": cmd_train, "evaluate": cmd_evaluate, "plot": cmd_plot, "verify": cmd_verify,
                 "reproduce": cmd_reproduce}[args.command](args)
     except (ConfigError, EnvError, CheckpointError, TrainingDiverged) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -211,3 +211,15 @@ def test_committed_actor_is_the_trained_actor(tmp_path):
     (tmp_path / "actor.pt").unlink()
     with pytest.raises(CheckpointError, match="train it first"):
         load_committed_actor(tmp_path)
+
+
+def test_verify_retrains_a_prefix_and_finds_a_changed_number(tmp_path, capsys):
+    train(make_config("ddpg", "Pendulum-v1", "quick", **SMALL), run_dir=tmp_path)
+    assert main(["verify", str(tmp_path), "--steps", "1000"]) == 0
+    assert "the 2 rows up to step 1,000 are identical" in capsys.readouterr().out
+    rows = pd.read_csv(tmp_path / "progress.csv")
+    rows.loc[rows["step"] == 1000, "test_return"] += 1.0  # a hand-edited number
+    rows.to_csv(tmp_path / "progress.csv", index=False)
+    assert main(["verify", str(tmp_path), "--steps", "1000"]) == 1
+    assert "first difference at step 1,000, column test_return" in capsys.readouterr().out
+    assert main(["verify", str(tmp_path), "--steps", "100"]) == 2  # no row to compare: a clear error
