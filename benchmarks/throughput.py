@@ -3,7 +3,7 @@
 For each algorithm (Walker2d-v4, batch 256, one gradient update per call, the paper's network sizes) this times
 only gradient updates, from a replay buffer already filled with real Walker2d transitions, alternating the two
 implementations over several repetitions, at 1 and 2 threads; it prints medians and ratios, and the achieved
-GFLOP/s against a measured matmul peak.
+GFLOP/s against a measured matmul peak, and writes the rows to benchmarks/throughput.csv.
 
     pip install -r requirements-bench.txt
     python benchmarks/throughput.py [--reps 5] [--updates 300] [--threads 1 2] [--precision fp32 bf16]
@@ -17,13 +17,15 @@ import argparse
 import statistics
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import torch
 
 from ddpg_sac_lite import make_config, make_env
 from ddpg_sac_lite.buffer import ReplayBuffer
-from ddpg_sac_lite.train import machine_info, make_agent
+from ddpg_sac_lite.train import git_commit, machine_info, make_agent
 
 ENV = "Walker2d-v4"
 FILL = 20_000
@@ -149,6 +151,11 @@ def main() -> None:
                 print(f"  {algo:12s} {prec}: ours {row['ours']:6.1f} upd/s | SB3 {row['sb3']:6.1f} upd/s | "
                       f"ratio {row['ratio']:.2f}x | {gflop:.2f} GFLOP/update -> {row['gflops']:.0f} GFLOP/s "
                       f"({100 * row['gflops'] / row['peak']:.0f}% of the {prec} matmul peak)")
+    out = Path(__file__).with_suffix(".csv")
+    table = pd.DataFrame(rows).assign(cpu=info["cpu"], cores=info["cpu_count"], torch=info["torch"],
+                                      commit=git_commit(), date=time.strftime("%Y-%m-%d"))
+    table.to_csv(out, index=False)
+    print(f"\nwrote {out}")
     print("\n| threads | algorithm | precision | ddpg_sac_lite (updates/s) | SB3 2.9.2 (updates/s) | ratio |")
     print("| --- | --- | --- | --- | --- | --- |")
     for r in rows:
