@@ -57,6 +57,35 @@ def summary(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> 
     return pd.DataFrame(rows).set_index("algo")
 
 
+def difference_ci(a: np.ndarray, b: np.ndarray, n_boot: int = 10_000, seed: int = 0) -> tuple[float, float, float]:
+    """mean(b) - mean(a) and its 95% percentile bootstrap interval, resampling the seeds of each set apart."""
+    rng = np.random.default_rng(seed)
+    resampled = [x[rng.integers(0, len(x), (n_boot, len(x)))].mean(axis=1) for x in (a, b)]
+    lo, hi = np.percentile(resampled[1] - resampled[0], [2.5, 97.5])
+    return float(b.mean() - a.mean()), float(lo), float(hi)
+
+
+def compare(base: dict[str, list[pd.DataFrame]], other: dict[str, list[pd.DataFrame]],
+            until: int | None = None) -> pd.DataFrame:
+    """Two sets of runs that differ in one setting, per algorithm: final test returns and other - base, 95% CI.
+
+    Compared at `until`, by default the last step every run of both sets has reached. An interval that holds 0 means
+    no difference these seeds can detect; with 3 seeds per set, only a large one would show.
+    """
+    algos = [a for a in ORDER if a in base and a in other]
+    if not algos:
+        return pd.DataFrame()
+    until = until or min(common_step({a: s[a] for a in algos}) for s in (base, other))
+    rows = []
+    for algo in algos:
+        final = [np.array([window_mean(h, "test_return", until) for h in s[algo]]) for s in (base, other)]
+        diff, lo, hi = difference_ci(*final)
+        rows.append({"algo": algo, "step": until, "seeds": f"{len(final[0])} / {len(final[1])}",
+                     "base_final_test": final[0].mean(), "other_final_test": final[1].mean(),
+                     "other_minus_base": diff, "diff_lo": lo, "diff_hi": hi, "interval_holds_0": lo <= 0 <= hi})
+    return pd.DataFrame(rows).set_index("algo")
+
+
 def overestimation(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
     """Per algorithm: mean critic estimate q_pred and Monte Carlo return mc_return over the last 5 evaluations."""
     until = until or common_step(groups)

@@ -1,0 +1,38 @@
+"""The analysis of committed runs, on synthetic progress tables whose answers are known."""
+import numpy as np
+import pandas as pd
+
+from ddpg_sac_lite import analysis
+
+
+def runs(level: float, seeds: int = 3, steps: int = 10, noise: float = 5.0, seed: int = 0) -> list[pd.DataFrame]:
+    rng = np.random.default_rng(seed)
+    return [pd.DataFrame({"step": np.arange(1, steps + 1) * 1000,
+                          "test_return": level + noise * rng.standard_normal(steps),
+                          "train_return": level - 10.0 + noise * rng.standard_normal(steps)})
+            for _ in range(seeds)]
+
+
+def test_compare_finds_a_real_difference_and_none_where_there_is_none():
+    base = {"ddpg": runs(100.0), "sac": runs(300.0)}
+    other = {"ddpg": runs(100.0, seed=1), "sac": runs(400.0, seed=2)}
+    table = analysis.compare(base, other)
+    assert list(table.index) == ["ddpg", "sac"] and (table["step"] == 10_000).all()
+    assert table.loc["ddpg", "interval_holds_0"] and abs(table.loc["ddpg", "other_minus_base"]) < 10
+    assert not table.loc["sac", "interval_holds_0"] and 90 < table.loc["sac", "other_minus_base"] < 110
+    assert table.loc["sac", "diff_lo"] < table.loc["sac", "other_minus_base"] < table.loc["sac", "diff_hi"]
+
+
+def test_compare_stops_at_the_step_every_run_reached():
+    short = runs(100.0, steps=4)
+    table = analysis.compare({"ddpg": runs(100.0)}, {"ddpg": short})
+    assert table.loc["ddpg", "step"] == 4000
+    assert analysis.compare({"ddpg": runs(1.0)}, {"sac": runs(1.0)}).empty  # nothing in common
+
+
+def test_difference_ci_is_centred_on_the_difference_of_means():
+    x = np.array([1.0, 2.0, 3.0])
+    diff, lo, hi = analysis.difference_ci(x, x + 5.0)
+    assert diff == 5.0 and lo < 5.0 < hi and hi - lo < 4.0
+    diff, lo, hi = analysis.difference_ci(x, x)
+    assert diff == 0.0 and lo < 0.0 < hi
