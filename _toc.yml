@@ -24,4 +24,5 @@ parts:
         sections:
           - file: notebooks/06_experiments
       - file: book/07_pitfalls
+      - file: book/08_performance
       - file: book/bibliography
