@@ -47,7 +47,7 @@ class SquashedGaussianActor(nn.Module):
         self.log_std_min, self.log_std_max = log_std_min, log_std_max
 
     def distribution_params(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        mean, log_std = self.head(self.trunk(obs)).chunk(2, dim=-1)
+        mean, log_std = self.head(self.trunk(obs)).float().chunk(2, dim=-1)  # log-likelihoods in fp32 under bf16
         return mean, log_std.clamp(self.log_std_min, self.log_std_max)
 
     def sample(self, obs: torch.Tensor, with_log_prob: bool = True) -> tuple[torch.Tensor, torch.Tensor | None]:
@@ -90,12 +90,13 @@ class CriticEnsemble(nn.Module):
         layers = list(zip(self.weights, self.biases))
         if first is not None:  # slice only when asked: the backward of a slice writes a zero-filled full-size copy
             layers = [(w[:first], b[:first]) for w, b in layers]
-        x = torch.cat([obs, act], dim=-1).expand(len(layers[0][0]), -1, -1)
-        for i, (w, b) in enumerate(layers):
-            x = torch.baddbmm(b, x, w)
-            if i < len(layers) - 1:
-                x = torch.relu(x)
-        return x.squeeze(-1)
+        *hidden, (w_out, b_out) = layers
+        x = torch.cat([obs, act], dim=-1).expand(len(w_out), -1, -1)
+        for w, b in hidden:
+            x = torch.relu(torch.baddbmm(b, x, w))
+        # the value itself stays fp32 under bf16 autocast, where a Q of a few hundred would be rounded by 1 or 2
+        with torch.autocast(x.device.type, enabled=False):
+            return torch.baddbmm(b_out, x.float(), w_out).squeeze(-1)
 
 
 @contextlib.contextmanager

@@ -307,7 +307,7 @@ class Trainer:
         stats = self.agent.update(self.buffer.sample(self.config.batch_size))
         st.window_update_time += time.perf_counter() - start
         for k, v in stats.items():
-            st.window_stats[k] = st.window_stats.get(k, 0.0) + v
+            st.window_stats[k] = st.window_stats.get(k, 0.0) + v.float()  # a sum of thousands needs fp32
         st.window_updates += 1
         st.updates += 1
 

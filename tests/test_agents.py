@@ -124,3 +124,20 @@ def test_sac_acting_without_log_prob_draws_the_same_action():
     assert torch.equal(full, action) and none is None and log_prob.shape == (5,)
     torch.manual_seed(1)
     assert torch.equal(agent.explore(obs), full)  # the behaviour policy is this sample
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "twin-ddpg", "sac"])
+def test_bf16_update_keeps_values_losses_and_statistics_in_fp32(algo):
+    """Under bf16 autocast only the hidden layers' matmuls are bf16: a Q near 300 keeps its fractional part."""
+    torch.manual_seed(0)
+    agent = make_agent(make_config(algo, "Pendulum-v1", "quick", precision="bf16"), 3, 1)
+    stats = agent.update(filled_buffer().sample(64))
+    assert all(v.dtype == torch.float32 for v in stats.values()), {k: v.dtype for k, v in stats.items()}
+    obs, act = torch.randn(4, 3), torch.rand(4, 1)
+    with torch.no_grad():
+        agent.critic.biases[-1].fill_(300.123)
+        exact = agent.critic(obs, act)
+        with agent.autocast():
+            q = agent.critic(obs, act)
+    # bf16 spaces its numbers 2 apart between 256 and 512; the hidden layers' rounding moves Q by far less
+    assert q.dtype == torch.float32 and torch.allclose(q, exact, atol=0.1) and not torch.equal(q, exact)
