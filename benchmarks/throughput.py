@@ -3,7 +3,7 @@
 For each algorithm (Walker2d-v4, batch 256, one gradient update per call, the paper's network sizes) this times
 only gradient updates, from a replay buffer already filled with real Walker2d transitions, alternating the two
 implementations over several repetitions, at 1 and 2 threads; it prints medians and ratios, and the achieved
-GFLOP/s against a measured matmul peak, and writes the rows to benchmarks/throughput.csv.
+GFLOP/s against a measured matmul peak, and writes the rows to a CSV (--out).
 
     pip install -r requirements-bench.txt
     python benchmarks/throughput.py [--reps 5] [--updates 300] [--threads 1 2] [--precision fp32 bf16]
@@ -122,6 +122,8 @@ def main() -> None:
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("--precision", nargs="+", default=["fp32", "bf16"])
     p.add_argument("--algos", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
+    p.add_argument("--out", default=str(Path(__file__).with_suffix(".csv")),
+                   help="where to write the rows (default: benchmarks/throughput.csv, the committed result)")
     args = p.parse_args()
     warnings.filterwarnings("ignore")
     info = machine_info()
@@ -151,7 +153,7 @@ def main() -> None:
                 print(f"  {algo:12s} {prec}: ours {row['ours']:6.1f} upd/s | SB3 {row['sb3']:6.1f} upd/s | "
                       f"ratio {row['ratio']:.2f}x | {gflop:.2f} GFLOP/update -> {row['gflops']:.0f} GFLOP/s "
                       f"({100 * row['gflops'] / row['peak']:.0f}% of the {prec} matmul peak)")
-    out = Path(__file__).with_suffix(".csv")
+    out = Path(args.out)
     table = pd.DataFrame(rows).assign(cpu=info["cpu"], cores=info["cpu_count"], torch=info["torch"],
                                       commit=git_commit(), date=time.strftime("%Y-%m-%d"))
     table.to_csv(out, index=False)

@@ -70,9 +70,10 @@ def compare(base: dict[str, list[pd.DataFrame]], other: dict[str, list[pd.DataFr
     """Two sets of runs that differ in one setting, per algorithm: final test returns and other - base, 95% CI.
 
     Compared at `until`, by default the last step every run of both sets has reached. An interval that holds 0 means
-    no difference these seeds can detect; with 3 seeds per set, only a large one would show.
+    no difference these seeds can detect; with 3 seeds per set, only a large one would show. Algorithms with fewer
+    than 2 runs in either set are left out: one run has no seed-to-seed spread to compare against.
     """
-    algos = [a for a in ORDER if a in base and a in other]
+    algos = [a for a in ORDER if len(base.get(a, [])) >= 2 and len(other.get(a, [])) >= 2]
     if not algos:
         return pd.DataFrame()
     until = until or min(common_step({a: s[a] for a in algos}) for s in (base, other))

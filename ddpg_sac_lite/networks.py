@@ -101,7 +101,8 @@ class CriticEnsemble(nn.Module):
 
 @contextlib.contextmanager
 def frozen(module: nn.Module):
-    """Within this block the module's weights take no gradient: backward neither computes nor stores one for them.
+    """A forward pass inside this block records no gradient for the module's weights: the backward of that pass,
+    run inside or after the block, neither computes nor stores one for them (it still flows through to the inputs).
 
     Used for the critics during the actor step, where only the actor may change.
     """

@@ -28,6 +28,7 @@ def test_compare_stops_at_the_step_every_run_reached():
     table = analysis.compare({"ddpg": runs(100.0)}, {"ddpg": short})
     assert table.loc["ddpg", "step"] == 4000
     assert analysis.compare({"ddpg": runs(1.0)}, {"sac": runs(1.0)}).empty  # nothing in common
+    assert analysis.compare({"ddpg": runs(1.0)}, {"ddpg": runs(1.0, seeds=1)}).empty  # one run: no spread
 
 
 def test_difference_ci_is_centred_on_the_difference_of_means():
