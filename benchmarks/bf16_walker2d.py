@@ -22,15 +22,17 @@ from ddpg_sac_lite import analysis  # noqa: E402
 from ddpg_sac_lite.plotting import plot_curves  # noqa: E402
 
 HERE = Path(__file__).parent
-ROOTS = {"fp32": HERE.parent / "results" / "walker2d-v4", "bf16": HERE.parent / "results" / "walker2d-v4-bf16"}
 
 
 def main() -> pd.DataFrame:
-    sets = {p: analysis.load_results(root) for p, root in ROOTS.items()}
+    roots = analysis.sets_by(HERE.parent / "results" / "walker2d-v4*", "precision")
+    if not {"fp32", "bf16"} <= set(roots):
+        raise SystemExit(f"need one fp32 and one bf16 result set under results/walker2d-v4*, found {roots}")
+    sets = {p: analysis.load_results(roots[p]) for p in ["fp32", "bf16"]}
     table = analysis.compare(sets["fp32"], sets["bf16"]).rename(columns=lambda c: c.replace("base", "fp32")
                                                                 .replace("other", "bf16"))
     if table.empty:
-        raise SystemExit(f"no algorithm has runs under both {ROOTS['fp32']} and {ROOTS['bf16']}")
+        raise SystemExit(f"no algorithm has at least 2 runs under both {roots['fp32']} and {roots['bf16']}")
     table.to_csv(HERE / "bf16_walker2d.csv")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(table.round(1).to_string())

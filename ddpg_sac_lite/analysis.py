@@ -30,6 +30,25 @@ def load_results(root: str | Path) -> dict[str, list[pd.DataFrame]]:
     return {a: groups[a] for a in ORDER if a in groups}
 
 
+def config_values(root: str | Path, field: str) -> set:
+    """The values of one Config field over the runs under root that have progress rows (e.g. their precision)."""
+    import json
+    dirs = sorted(p.parent for p in Path(root).glob("*/seed*/progress.csv"))
+    return {json.loads((d / "config.json").read_text())["config"].get(field) for d in dirs}
+
+
+def sets_by(pattern: str | Path, field: str) -> dict:
+    """{value: directory} for the result directories matching a glob pattern whose runs share one value of a Config
+    field; e.g. sets_by("results/walker2d-v4*", "precision") finds the fp32 and the bf16 runs wherever they are."""
+    pattern = Path(pattern)
+    found = {}
+    for root in sorted(pattern.parent.glob(pattern.name)):
+        values = config_values(root, field)
+        if len(values) == 1:
+            found[values.pop()] = root
+    return found
+
+
 def common_step(groups: dict[str, list[pd.DataFrame]]) -> int:
     """The last step that every run of every algorithm has reached: comparisons are made there."""
     return int(min(h["step"].max() for hs in groups.values() for h in hs))

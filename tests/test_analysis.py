@@ -37,3 +37,13 @@ def test_difference_ci_is_centred_on_the_difference_of_means():
     assert diff == 5.0 and lo < 5.0 < hi and hi - lo < 4.0
     diff, lo, hi = analysis.difference_ci(x, x)
     assert diff == 0.0 and lo < 0.0 < hi
+
+
+def test_sets_by_finds_result_sets_by_their_config(tmp_path):
+    import json
+    for name, precision in [("a", "fp32"), ("b", "bf16"), ("mixed", "fp32"), ("mixed2", "bf16")]:
+        d = tmp_path / ("mixed" if name.startswith("mixed") else name) / "sac" / f"seed{len(name)}"
+        d.mkdir(parents=True)
+        (d / "config.json").write_text(json.dumps({"config": {"precision": precision}}))
+        runs(1.0)[0].to_csv(d / "progress.csv", index=False)
+    assert analysis.sets_by(tmp_path / "*", "precision") == {"fp32": tmp_path / "a", "bf16": tmp_path / "b"}
