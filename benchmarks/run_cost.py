@@ -1,7 +1,8 @@
-"""Wall time of one 1M-step `paper` run per algorithm, extrapolated from the committed Walker2d-v4 runs.
+"""Wall time of one 1M-step `paper` run per algorithm, extrapolated from committed Walker2d-v4 runs.
 
-Uses steps 50k-100k of each run (after warm-up, at the steady rate of one update per 4 steps) and scales to 1M.
-The committed runs ran two at a time on a 2-core machine, one thread each, beside other work: an upper bound.
+Uses the latest 100k steps that every run of an algorithm has logged (after warm-up, at the steady rate of one
+update per 4 steps, and with evaluation episodes as long as the agent makes them by then) and scales to 1M.
+Runs that ran two at a time on a 2-core machine, one thread each, give the cost per run at that load.
     python benchmarks/run_cost.py [results/walker2d-v4]
 """
 import sys
@@ -10,14 +11,15 @@ from pathlib import Path
 import pandas as pd
 
 root = Path(sys.argv[1] if len(sys.argv) > 1 else "results/walker2d-v4")
-print("| algorithm | seeds | seconds per 50k steps (median) | extrapolated 1M steps (hours) |")
-print("| --- | --- | --- | --- |")
+print(f"{root}:")
+print("| algorithm | seeds | steps used | seconds per 100k steps (median) | extrapolated 1M steps (hours) |")
+print("| --- | --- | --- | --- | --- |")
 for algo_dir in sorted(p for p in root.iterdir() if p.is_dir()):
-    spans = []
-    for progress in sorted(algo_dir.glob("seed*/progress.csv")):
-        p = pd.read_csv(progress).set_index("step")["wall_time_s"]
-        if 50_000 in p.index and 100_000 in p.index:
-            spans.append(p[100_000] - p[50_000])
-    if spans:
-        per50k = float(pd.Series(spans).median())
-        print(f"| {algo_dir.name} | {len(spans)} | {per50k:.0f} | {per50k * 20 / 3600:.1f} |")
+    walls = [pd.read_csv(f).set_index("step")["wall_time_s"] for f in sorted(algo_dir.glob("seed*/progress.csv"))]
+    if not walls:
+        continue
+    end = min(int(w.index.max()) for w in walls) // 100_000 * 100_000
+    if end < 200_000:  # the first 100k hold the warm-up, whose steps cost almost nothing
+        continue
+    per100k = float(pd.Series([w[end] - w[end - 100_000] for w in walls]).median())
+    print(f"| {algo_dir.name} | {len(walls)} | {end - 100_000:,}-{end:,} | {per100k:.0f} | {per100k * 10 / 3600:.2f} |")
