@@ -3,14 +3,16 @@
 Uses the latest 100k steps that every run of an algorithm has logged (after warm-up, at the steady rate of one
 update per 4 steps, and with evaluation episodes as long as the agent makes them by then) and scales to 1M.
 Runs that ran two at a time on a 2-core machine, one thread each, give the cost per run at that load.
-    python benchmarks/run_cost.py [results/walker2d-v4]
+    python benchmarks/run_cost.py [RESULT_DIR]     # default: the book's result set, analysis.RESULTS
 """
 import sys
 from pathlib import Path
 
 import pandas as pd
 
-root = Path(sys.argv[1] if len(sys.argv) > 1 else "results/walker2d-v4")
+from ddpg_sac_lite.analysis import RESULTS
+
+root = Path(sys.argv[1] if len(sys.argv) > 1 else RESULTS)
 print(f"{root}:")
 print("| algorithm | seeds | steps used | seconds per 100k steps (median) | extrapolated 1M steps (hours) |")
 print("| --- | --- | --- | --- | --- |")

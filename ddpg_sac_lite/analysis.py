@@ -10,6 +10,9 @@ from .plotting import aligned, bootstrap_ci, group_runs
 
 ORDER = ["ddpg", "twin-ddpg", "sac"]
 
+RESULTS = "results/walker2d-v4"
+"""The result set the book and the README figure read, relative to the repository root."""
+
 PUBLISHED = pd.DataFrame([
     # source, algorithm, value, what was measured, budget, env version
     ("the paper's code (1 seed)", "ddpg", 3467, "best test return", "15k episodes (about 4M steps)", "v4"),

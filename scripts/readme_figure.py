@@ -13,7 +13,7 @@ from ddpg_sac_lite.evaluate import render_frames  # noqa: E402
 from ddpg_sac_lite.plotting import plot_curves  # noqa: E402
 from ddpg_sac_lite.train import load_committed_actor  # noqa: E402
 
-root = Path("results/walker2d-v4")
+root = Path(analysis.RESULTS)
 groups = analysis.load_results(root)
 fig = plt.figure(figsize=(13, 3.4))
 grid = fig.add_gridspec(1, 6)
