@@ -69,7 +69,7 @@ class OffPolicyAgent(torch.nn.Module):
             with torch.no_grad():
                 y = self.td_target(batch)
             q = self.critic(batch.obs, batch.action)
-            critic_loss = self.critic_loss_scale * bellman_loss(q.float(), y.float())
+            critic_loss = self.critic_loss_scale * bellman_loss(q, y)
         self._step(self.critic_optimizer, critic_loss)
 
         # actor: climb the frozen critics, eq. (4) for DDPG, eq. (13) for SAC
@@ -81,7 +81,7 @@ class OffPolicyAgent(torch.nn.Module):
         for target, online in self.target_pairs():  # targets follow, eq. (5)
             soft_update(target, online, self.config.tau)
         return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach(),
-                "q_mean": q.detach().float().mean(), **{k: v.detach() for k, v in info.items()}}
+                "q_mean": q.detach().mean(), **{k: v.detach() for k, v in info.items()}}
 
     def after_actor_step(self, info: dict) -> None:
         """Hook for SAC's temperature step."""

@@ -39,7 +39,7 @@ class SAC(OffPolicyAgent):
         return sac_policy_loss(log_prob, min_q, self.alpha), {"log_prob": log_prob}
 
     def after_actor_step(self, info: dict) -> None:
-        log_prob = info.pop("log_prob").float()
+        log_prob = info.pop("log_prob")
         info["entropy"] = -log_prob.detach().mean()  # a one-sample estimate of H(pi(.|s))
         if self.config.autotune_alpha:
             self._step(self.alpha_optimizer, temperature_loss(self.log_alpha, log_prob, self.target_entropy))
