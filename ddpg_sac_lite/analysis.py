@@ -70,13 +70,12 @@ def window_mean(history: pd.DataFrame, column: str, until: int, last: int = 5) -
 def summary(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
     """Per algorithm: final (mean of the last 5 evaluations up to `until`) and best test return, mean and 95% CI."""
     until = until or common_step(groups)
+    test, train = _finals(groups, until), _finals(groups, until, "train_return")
     rows = []
     for algo, histories in groups.items():
-        final = np.array([window_mean(h, "test_return", until) for h in histories])
         best = np.array([h.loc[h["step"] <= until, "test_return"].max() for h in histories])
-        train = np.array([window_mean(h, "train_return", until) for h in histories])
         row = {"algo": algo, "seeds": len(histories), "step": until}
-        for name, values in [("final_test", final), ("best_test", best), ("final_train", train)]:
+        for name, values in [("final_test", test[algo]), ("best_test", best), ("final_train", train[algo])]:
             mean, lo, hi = bootstrap_ci(values[:, None])
             row.update({name: float(mean[0]), f"{name}_lo": float(lo[0]), f"{name}_hi": float(hi[0])})
         rows.append(row)
@@ -154,6 +153,7 @@ def trend(histories: list[pd.DataFrame], column: str, until: int) -> float:
 
 
 def _finals(groups, until: int, column: str = "test_return") -> dict[str, np.ndarray]:
+    """{algo: the final value of `column` per seed}, final meaning the mean of the last 5 rows up to `until`."""
     return {a: np.array([window_mean(h, column, until) for h in hs]) for a, hs in groups.items()}
 
 
@@ -161,6 +161,12 @@ def _above(a: np.ndarray, b: np.ndarray) -> bool | None:
     """True if mean(a) > mean(b) with a 95% interval of the difference above 0, False if below 0, None if it holds 0."""
     _, lo, hi = difference_ci(b, a)
     return True if lo > 0 else False if hi < 0 else None
+
+
+def all_of(checks) -> bool | None:
+    """Several checks together: True if all hold, False if any fails, None (cannot tell) otherwise."""
+    checks = list(checks)
+    return True if all(checks) else False if False in checks else None
 
 
 def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
@@ -174,16 +180,20 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
     have = set(groups)
     out = []
 
-    def add(claim, numbers, holds):
-        verdict = {True: "supported", False: "not supported", None: "inconclusive (the intervals overlap)"}[holds]
+    def add(claim, numbers, holds, why_not=""):
+        """why_not: in which way the data contradict the claim, said beside a "not supported" verdict."""
+        verdict = {True: "supported", False: f"not supported: {why_not}",
+                   None: "inconclusive (the intervals overlap)"}[holds]
         out.append({"claim": claim, "our numbers": numbers, "verdict": verdict})
+
+    def failing(checks: dict, say: str = "{}") -> str:
+        return say.format(", ".join(what for what, holds in checks.items() if holds is False))
 
     if {"ddpg", "twin-ddpg", "sac"} <= have:
         order = sorted(have, key=lambda a: -test[a].mean())
-        steps = [_above(test[a], test[b]) for a, b in [("sac", "twin-ddpg"), ("twin-ddpg", "ddpg")]]
-        holds = True if all(steps) else False if False in steps else None
+        steps = {f"{a} below {b}": _above(test[a], test[b]) for a, b in [("sac", "twin-ddpg"), ("twin-ddpg", "ddpg")]}
         add("SAC best, then twin DDPG, then DDPG (test return)",
-            " > ".join(f"{a} {test[a].mean():.0f}" for a in order), holds)
+            " > ".join(f"{a} {test[a].mean():.0f}" for a in order), all_of(steps.values()), failing(steps))
     if {"ddpg", "twin-ddpg"} <= have:
         d, t = test["ddpg"], test["twin-ddpg"]
         ratio = t.mean() / d.mean() if d.mean() > 0 else np.nan
@@ -195,19 +205,20 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
                  else False if hi < about_double[0] or lo > about_double[1] else None)
         add("the double-Q trick about doubles DDPG's return",
             f"twin / DDPG = {ratio:.2f} [{lo:.2f}, {hi:.2f}]" if not np.isnan(ratio) else "DDPG's return is not positive",
-            holds)
+            holds, f"its interval lies {'above' if lo > about_double[1] else 'below'} {about_double[0]}-{about_double[1]}")
     gaps = {a: test[a] - train[a] for a in groups}  # paired by seed
-    signs = [_above(g, np.zeros(1)) for g in gaps.values()]
+    signs = {a: _above(g, np.zeros(1)) for a, g in gaps.items()}
     add("test return above training return for every algorithm",
-        ", ".join(f"{a} {g.mean():+.0f}" for a, g in gaps.items()),
-        True if all(signs) else False if False in signs else None)
+        ", ".join(f"{a} {g.mean():+.0f}" for a, g in gaps.items()), all_of(signs.values()),
+        failing(signs, "test below training return for {}"))
     if "sac" in have and len(have) > 1:
-        smaller = [_above(np.abs(gaps[a]), np.abs(gaps["sac"])) for a in gaps if a != "sac"]
+        smaller = {a: _above(np.abs(gaps[a]), np.abs(gaps["sac"])) for a in gaps if a != "sac"}
         add("the train-test gap is smallest for SAC", ", ".join(f"{a} {np.abs(g).mean():.0f}" for a, g in gaps.items()),
-            True if all(smaller) else False if False in smaller else None)
+            all_of(smaller.values()), failing(smaller, "a smaller gap for {}"))
     if "ddpg" in have:
         la, ra = trend(groups["ddpg"], "actor_loss", until), trend(groups["ddpg"], "test_return", until)
+        stall = {"the actor loss does not fall": la < 0, "the return still climbs": ra < 0.1 * test["ddpg"].mean()}
         add("DDPG's actor loss keeps falling while its return stalls",
             f"second-half slopes per 100k steps: actor loss {la:+.1f}, test return {ra:+.0f}",
-            None if np.isnan(la) else bool(la < 0 and ra < 0.1 * test["ddpg"].mean()))
+            None if np.isnan(la) else bool(all(stall.values())), failing({k: bool(v) for k, v in stall.items()}))
     return pd.DataFrame(out)

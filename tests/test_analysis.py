@@ -63,15 +63,20 @@ def test_claims_are_supported_where_the_data_say_so_and_inconclusive_where_seeds
     assert v["test return above"] == "supported"  # runs() puts training 10 below test
     assert v["DDPG's actor loss"] == "supported"  # runs(): the actor loss falls, the return is flat
     reversed_ = {"ddpg": runs(3000.0), "twin-ddpg": runs(2000.0, seed=1), "sac": runs(1000.0, seed=2)}
-    assert verdicts(reversed_)["SAC best, then"] == "not supported"
-    assert verdicts(reversed_)["the double-Q trick"] == "not supported"  # a ratio of 2/3
+    assert verdicts(reversed_)["SAC best, then"] == "not supported: sac below twin-ddpg, twin-ddpg below ddpg"
+    assert verdicts(reversed_)["the double-Q trick"] == "not supported: its interval lies below 1.5-2.5"  # 2/3
     rising = {"ddpg": [h.assign(test_return=h["step"] / 10.0) for h in runs(1000.0)]}
-    assert verdicts(rising)["DDPG's actor loss"] == "not supported"  # the return still climbs
+    assert verdicts(rising)["DDPG's actor loss"] == "not supported: the return still climbs"
     noisy = {"ddpg": runs(1000.0, noise=2000.0), "twin-ddpg": runs(2000.0, noise=2000.0, seed=1),
              "sac": runs(3000.0, noise=2000.0, seed=2)}
     assert verdicts(noisy)["SAC best, then"].startswith("inconclusive")
     tripled = {"ddpg": runs(1000.0), "twin-ddpg": runs(3000.0, seed=1)}
-    assert verdicts(tripled)["the double-Q trick"] == "not supported"  # more than doubles
+    assert verdicts(tripled)["the double-Q trick"] == "not supported: its interval lies above 1.5-2.5"  # 3000 / 1000
+    overfit = {a: [h.assign(train_return=h["test_return"] + 50.0) for h in hs] for a, hs in clear.items()}
+    assert verdicts(overfit)["test return above"] == \
+        "not supported: test below training return for ddpg, twin-ddpg, sac"
+    wide = {"ddpg": runs(1000.0), "sac": [h.assign(train_return=h["test_return"] - 500.0) for h in runs(1000.0)]}
+    assert verdicts(wide)["the train-test gap"] == "not supported: a smaller gap for ddpg"
 
 
 def test_overestimation_removes_the_soft_critics_entropy_bonus():
