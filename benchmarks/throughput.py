@@ -50,12 +50,12 @@ VARIANTS = {"sac": ("sac", {}), "ddpg": ("ddpg", {}), "twin-ddpg": ("twin-ddpg",
 twin-ddpg-q1 does: that row is the same work."""
 
 
-def ours(name: str, data, precision: str):
+def ours(name: str, data, precision: str, device: str = "cpu"):
     algo, extra = VARIANTS[name]
-    config = make_config(algo, ENV, "paper", update_every=1, precision=precision, **extra)
+    config = make_config(algo, ENV, "paper", update_every=1, precision=precision, device=device, **extra)
     torch.manual_seed(0)
-    agent = make_agent(config, 17, 6)
-    buf = ReplayBuffer(17, 6, config.buffer_size, seed=0)
+    agent = make_agent(config, 17, 6).to(device)
+    buf = ReplayBuffer(17, 6, config.buffer_size, seed=0, device=device)
     for t in data:
         buf.add(*t)
     agent.update(buf.sample(256))
@@ -67,12 +67,12 @@ def ours(name: str, data, precision: str):
     return run, agent, buf
 
 
-def sb3(name: str, data):
+def sb3(name: str, data, device: str = "cpu"):
     algo = VARIANTS[name][0]
     from stable_baselines3 import DDPG, SAC
     from stable_baselines3.common.logger import configure
     env = make_env(ENV)
-    common = dict(buffer_size=100_000, batch_size=256, learning_starts=0, device="cpu", verbose=0, seed=0)
+    common = dict(buffer_size=100_000, batch_size=256, learning_starts=0, device=device, verbose=0, seed=0)
     if algo == "sac":
         model = SAC("MlpPolicy", env, ent_coef=0.5, policy_kwargs=dict(net_arch=[256, 256]), **common)
     else:
@@ -89,8 +89,12 @@ def sb3(name: str, data):
 
 
 def timed(run, n: int) -> float:
+    """Updates per second of run(n); on a GPU, until the queued kernels have finished, not until they are queued."""
+    sync = torch.cuda.synchronize if torch.cuda.is_available() else (lambda: None)
+    sync()
     start = time.perf_counter()
     run(n)
+    sync()
     return n / (time.perf_counter() - start)
 
 

@@ -75,6 +75,8 @@ def test_extending_a_finished_run_matches_a_longer_run(tmp_path):
     (["--set", "actor_lr=-1e-3"], "actor_lr=-0.001 must be positive"),
     (["--set", "batch_size=1000", "--set", "buffer_size=500"], "larger than buffer_size"),
     (["--set", "tau"], "not of the form field=value"),
+    pytest.param(["--device", "cuda"], "sees no CUDA device; use --device cpu or auto",
+                 marks=pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has a CUDA device")),
 ])
 def test_bad_input_clear_error_nothing_written(tmp_path, capsys, argv, message):
     run_dir = tmp_path / "run"
