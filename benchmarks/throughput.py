@@ -2,8 +2,9 @@
 
 For each algorithm (Walker2d-v4, batch 256, one gradient update per call, the paper's network sizes) this times
 only gradient updates, from a replay buffer already filled with real Walker2d transitions, alternating the two
-implementations over several repetitions, at 1 and 2 threads; it prints medians and ratios, and the achieved
-GFLOP/s against a measured matmul peak, and writes the rows to a CSV (--out).
+implementations over several repetitions, at 1 and 2 threads; it prints medians and ratios, the achieved
+GFLOP/s against a measured matmul peak and the fixed cost of one update (its time at batch 8, where the matrix
+products cost almost nothing), and writes the rows to a CSV (--out).
 
     pip install -r requirements-bench.txt
     python benchmarks/throughput.py [--reps 5] [--updates 300] [--threads 1 2] [--precision fp32 bf16]
@@ -29,6 +30,8 @@ from ddpg_sac_lite.train import git_commit, machine_info, make_agent
 
 ENV = "Walker2d-v4"
 FILL = 20_000
+FIXED_BATCH = 8
+"""The batch at which an update's matrix products cost almost nothing, so that its time is the fixed cost."""
 
 
 def walker_transitions(n: int, seed: int = 0):
@@ -50,7 +53,7 @@ VARIANTS = {"sac": ("sac", {}), "ddpg": ("ddpg", {}), "twin-ddpg": ("twin-ddpg",
 twin-ddpg-q1 does: that row is the same work."""
 
 
-def ours(name: str, data, precision: str, device: str = "cpu"):
+def ours(name: str, data, precision: str, device: str = "cpu", batch: int = 256):
     algo, extra = VARIANTS[name]
     config = make_config(algo, ENV, "paper", update_every=1, precision=precision, device=device, **extra)
     torch.manual_seed(0)
@@ -63,11 +66,11 @@ def ours(name: str, data, precision: str, device: str = "cpu"):
 
     def run(n):
         for _ in range(n):
-            agent.update(buf.sample(256))
+            agent.update(buf.sample(batch))
     return run, agent, buf
 
 
-def sb3(name: str, data, device: str = "cpu"):
+def sb3(name: str, data, device: str = "cpu", batch: int = 256):
     algo = VARIANTS[name][0]
     from stable_baselines3 import DDPG, SAC
     from stable_baselines3.common.logger import configure
@@ -84,7 +87,7 @@ def sb3(name: str, data, device: str = "cpu"):
     model.train(gradient_steps=2, batch_size=256)
 
     def run(n):
-        model.train(gradient_steps=n, batch_size=256)
+        model.train(gradient_steps=n, batch_size=batch)
     return run
 
 
@@ -140,23 +143,29 @@ def main() -> None:
         peak_bf16 = matmul_peak(torch.bfloat16)
         print(f"\n{threads} thread(s): matmul peak fp32 {peak:.0f} GFLOP/s, bf16 {peak_bf16:.0f} GFLOP/s")
         for algo in args.algos:
-            peer = sb3(algo, data)
+            # each implementation at batch 256, the work measured, and at batch FIXED_BATCH, where the matrix
+            # products are nearly free: what is left there is the fixed cost of an update (dispatch, autograd,
+            # optimizer calls), which a larger batch does not amortize
             mine = {prec: ours(algo, data, prec) for prec in args.precision}
-            rates = {"sb3": []} | {prec: [] for prec in args.precision}
+            runs = {"sb3": sb3(algo, data), "sb3_fixed": sb3(algo, data, batch=FIXED_BATCH)}
+            for prec in args.precision:
+                runs |= {prec: mine[prec][0], f"{prec}_fixed": ours(algo, data, prec, batch=FIXED_BATCH)[0]}
+            rates = {k: [] for k in runs}
             for _ in range(args.reps):  # alternate, so that drifts of the machine hit both alike
-                rates["sb3"].append(timed(peer, args.updates))
-                for prec in args.precision:
-                    rates[prec].append(timed(mine[prec][0], args.updates))
+                for k, run in runs.items():
+                    rates[k].append(timed(run, args.updates))
             med = {k: statistics.median(v) for k, v in rates.items()}
             gflop = update_flops(mine[args.precision[0]][1], mine[args.precision[0]][2]) / 1e9
             for prec in args.precision:
                 row = {"threads": threads, "algo": algo, "precision": prec, "ours": med[prec], "sb3": med["sb3"],
                        "ratio": med[prec] / med["sb3"], "gflops": gflop * med[prec],
-                       "peak": peak if prec == "fp32" else peak_bf16}
+                       "peak": peak if prec == "fp32" else peak_bf16, "gflop_per_update": gflop,
+                       "fixed_ms": 1e3 / med[f"{prec}_fixed"], "sb3_fixed_ms": 1e3 / med["sb3_fixed"]}
                 rows.append(row)
                 print(f"  {algo:12s} {prec}: ours {row['ours']:6.1f} upd/s | SB3 {row['sb3']:6.1f} upd/s | "
                       f"ratio {row['ratio']:.2f}x | {gflop:.2f} GFLOP/update -> {row['gflops']:.0f} GFLOP/s "
-                      f"({100 * row['gflops'] / row['peak']:.0f}% of the {prec} matmul peak)")
+                      f"({100 * row['gflops'] / row['peak']:.0f}% of the {prec} matmul peak) | fixed cost "
+                      f"(batch {FIXED_BATCH}) {row['fixed_ms']:.2f} ms, SB3 {row['sb3_fixed_ms']:.2f} ms")
     out = Path(args.out)
     table = pd.DataFrame(rows).assign(cpu=info["cpu"], cores=info["cpu_count"], torch=info["torch"],
                                       commit=git_commit(), date=time.strftime("%Y-%m-%d"))
