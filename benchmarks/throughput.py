@@ -160,7 +160,8 @@ def main() -> None:
                 row = {"threads": threads, "algo": algo, "precision": prec, "ours": med[prec], "sb3": med["sb3"],
                        "ratio": med[prec] / med["sb3"], "gflops": gflop * med[prec],
                        "peak": peak if prec == "fp32" else peak_bf16, "gflop_per_update": gflop,
-                       "fixed_ms": 1e3 / med[f"{prec}_fixed"], "sb3_fixed_ms": 1e3 / med["sb3_fixed"]}
+                       "fixed_batch": FIXED_BATCH, "fixed_ms": 1e3 / med[f"{prec}_fixed"],
+                       "sb3_fixed_ms": 1e3 / med["sb3_fixed"]}
                 rows.append(row)
                 print(f"  {algo:12s} {prec}: ours {row['ours']:6.1f} upd/s | SB3 {row['sb3']:6.1f} upd/s | "
                       f"ratio {row['ratio']:.2f}x | {gflop:.2f} GFLOP/update -> {row['gflops']:.0f} GFLOP/s "
