@@ -94,7 +94,7 @@ class CriticEnsemble(nn.Module):
         x = torch.cat([obs, act], dim=-1).expand(len(w_out), -1, -1)
         for w, b in hidden:
             x = torch.relu(torch.baddbmm(b, x, w))
-        # the value itself stays fp32 under bf16 autocast, where a Q of a few hundred would be rounded by 1 or 2
+        # the value itself stays fp32 under bf16 autocast, which would round a Q between 256 and 512 to an even number
         with torch.autocast(x.device.type, enabled=False):
             return torch.baddbmm(b_out, x.float(), w_out).squeeze(-1)
 
