@@ -4,10 +4,13 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 export MUJOCO_GL ?= egl
+# TORCH_INDEX=https://download.pytorch.org/whl/cpu: take requirements.txt's torch from that index (its CPU build)
+TORCH_INDEX ?=
 
 $(BIN)/activate: requirements.txt pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
+	$(if $(TORCH_INDEX),$(BIN)/pip install -q "$(shell grep '^torch==' requirements.txt)" --index-url $(TORCH_INDEX))
 	$(BIN)/pip install -q -r requirements.txt
 	touch $(BIN)/activate
 

@@ -56,15 +56,34 @@ def evaluate(agent, env, episodes: int, seed: int, gamma: float | None = None) -
     return out
 
 
+def random_policy_return(env_id: str, episodes: int = 5, seed: int = 0) -> float:
+    """The mean undiscounted return of uniformly random actions: the baseline a learning agent must beat."""
+    env = make_env(env_id)
+    env.action_space.seed(seed)
+    total = []
+    for i in range(episodes):
+        env.reset(seed=seed + i)
+        ret, done = 0.0, False
+        while not done:
+            _, r, terminated, truncated, _ = env.step(env.action_space.sample())
+            ret, done = ret + float(r), terminated or truncated
+        total.append(ret)
+    env.close()
+    return float(np.mean(total))
+
+
 @torch.inference_mode()
 def render_frames(agent, env_id: str, n_frames: int = 6, every: int = 25, seed: int = 0) -> list[np.ndarray]:
-    """RGB frames of the deterministic policy, one every `every` steps (MuJoCo needs MUJOCO_GL=egl headless)."""
+    """RGB frames of one episode, one every `every` steps from step 0: at most n_frames, fewer if the episode ends
+    first, so that every frame shows the same walker. agent=None acts uniformly at random, seeded by `seed`, so that
+    the frames are the same on every call. MuJoCo needs MUJOCO_GL=egl on a machine without a display."""
     env = make_env(env_id, render_mode="rgb_array")
     scaler = ActionScaler(env.action_space)
     obs, _ = env.reset(seed=seed)
-    frames, t = [], 0
+    env.action_space.seed(seed)
+    frames, t, done = [], 0, False
     device = next(agent.parameters()).device if agent is not None else "cpu"
-    while len(frames) < n_frames:
+    while len(frames) < n_frames and not done:
         if t % every == 0:
             frames.append(env.render())
         if agent is None:
@@ -73,7 +92,6 @@ def render_frames(agent, env_id: str, n_frames: int = 6, every: int = 25, seed: 
             a = scaler.to_env(agent.act(torch.as_tensor(obs, dtype=torch.float32, device=device)).cpu().numpy())
         obs, _, terminated, truncated, _ = env.step(a)
         t += 1
-        if terminated or truncated:
-            obs, _ = env.reset()
+        done = terminated or truncated
     env.close()
     return frames

@@ -15,11 +15,13 @@ from .losses import gaussian_log_prob, tanh_log_det_jacobian
 
 
 def mlp(sizes: list[int], out_activation: nn.Module | None = None) -> nn.Sequential:
+    """Linear layers with ReLU between them. The ReLUs work in place: a linear layer's backward needs its input, not
+    its output, so overwriting the output costs autograd nothing and saves writing each activation a second time."""
     layers: list[nn.Module] = []
     for i in range(len(sizes) - 1):
         layers.append(nn.Linear(sizes[i], sizes[i + 1]))
         if i < len(sizes) - 2:
-            layers.append(nn.ReLU())
+            layers.append(nn.ReLU(inplace=True))
     if out_activation is not None:
         layers.append(out_activation)
     return nn.Sequential(*layers)
@@ -42,7 +44,7 @@ class SquashedGaussianActor(nn.Module):
     def __init__(self, obs_dim: int, act_dim: int, hidden: tuple, log_std_min: float, log_std_max: float):
         super().__init__()
         self.trunk = mlp([obs_dim, *hidden])
-        self.trunk.append(nn.ReLU())
+        self.trunk.append(nn.ReLU(inplace=True))
         self.head = nn.Linear(hidden[-1], 2 * act_dim)  # mean and log sigma from one matmul
         self.log_std_min, self.log_std_max = log_std_min, log_std_max
 
@@ -93,7 +95,7 @@ class CriticEnsemble(nn.Module):
         *hidden, (w_out, b_out) = layers
         x = torch.cat([obs, act], dim=-1).expand(len(w_out), -1, -1)
         for w, b in hidden:
-            x = torch.relu(torch.baddbmm(b, x, w))
+            x = torch.baddbmm(b, x, w).relu_()  # in place, as in mlp()
         # the value itself stays fp32 under bf16 autocast, which would round a Q between 256 and 512 to an even number
         with torch.autocast(x.device.type, enabled=False):
             return torch.baddbmm(b_out, x.float(), w_out).squeeze(-1)

@@ -4,28 +4,14 @@ Baseline: a uniformly random policy scores about -1200 on Pendulum-v1 (measured 
 Seen on the 2-core development CPU at 6000 steps, seed 0 (final test return over 5 episodes): DDPG -149.3,
 twin DDPG -150.1, SAC -148.5, in 25-33 s each with other jobs running beside. The pass mark, -400, is far above the random baseline and well below a solved pendulum (-150).
 """
-import numpy as np
 import pytest
 
-from ddpg_sac_lite import make_config, make_env, train
-
-
-def random_policy_return(episodes=5, seed=0):
-    env = make_env("Pendulum-v1")
-    env.action_space.seed(seed)
-    total = []
-    for i in range(episodes):
-        env.reset(seed=seed + i)
-        ret, done = 0.0, False
-        while not done:
-            _, r, term, trunc, _ = env.step(env.action_space.sample())
-            ret, done = ret + r, term or trunc
-        total.append(ret)
-    return float(np.mean(total))
+from ddpg_sac_lite import make_config, train
+from ddpg_sac_lite.evaluate import random_policy_return
 
 
 def test_random_baseline_is_poor():
-    assert random_policy_return() < -900
+    assert random_policy_return("Pendulum-v1") < -900
 
 
 @pytest.mark.parametrize("algo", ["ddpg", "twin-ddpg", "sac"])
@@ -33,4 +19,4 @@ def test_learns_pendulum(algo):
     _, history = train(make_config(algo, "Pendulum-v1", "quick", total_steps=6000, seed=0))
     final = history["test_return"].iloc[-1]
     assert final > -400, f"{algo}: final test return {final:.0f} (random policy about -1200)"
-    assert final > random_policy_return() + 600
+    assert final > random_policy_return("Pendulum-v1") + 600

@@ -126,3 +126,12 @@ def test_critic_ensemble_equals_independent_linear_critics():
             x = x @ w[i] + b[i]
             x = torch.relu(x) if k < 2 else x
         assert torch.allclose(q[i], x.squeeze(-1), atol=1e-6)
+
+
+def test_selection_bias_matches_order_statistics():
+    """Known answers: the max of 10 standard normals has mean 1.5388; the min of two has mean -1/sqrt(pi)."""
+    from ddpg_sac_lite.bias import selection_bias
+    single, clipped = selection_bias(1, trials=200_000)
+    assert abs(single) < 0.01 and abs(clipped + 1 / math.sqrt(math.pi)) < 0.01
+    single, clipped = selection_bias(10, noise_std=2.0, trials=200_000)
+    assert abs(single - 2.0 * 1.5388) < 0.02 and -0.5 < clipped < 0.5 * single

@@ -229,3 +229,23 @@ def test_verify_retrains_a_prefix_and_finds_a_changed_number(tmp_path, capsys):
     assert main(["verify", str(tmp_path), "--steps", "1000"]) == 1
     assert "first difference at step 1,000, column test_return" in capsys.readouterr().out
     assert main(["verify", str(tmp_path), "--steps", "100"]) == 2  # no row to compare: a clear error
+
+
+def test_render_frames_shows_one_episode_the_same_on_every_call():
+    """The book's frame strips: one episode (no reset mid-strip), reproducible for the random policy, and an actor
+    that requires gradients is run without autograd."""
+    from ddpg_sac_lite import make_env
+    from ddpg_sac_lite.evaluate import render_frames
+    from ddpg_sac_lite.train import make_agent
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    a, b = (render_frames(None, "Walker2d-v4", n_frames=3, every=2, seed=1) for _ in range(2))
+    assert len(a) == 3 and all((x == y).all() for x, y in zip(a, b))
+    env = make_env("Walker2d-v4")  # the same seeded random episode, without rendering: how long it lasts
+    env.reset(seed=1)
+    env.action_space.seed(1)
+    length, done = 0, False
+    while not done:
+        length, done = length + 1, any(env.step(env.action_space.sample())[2:4])
+    assert len(render_frames(None, "Walker2d-v4", n_frames=length + 50, every=1, seed=1)) == length
+    agent = make_agent(make_config("ddpg", "Walker2d-v4", "quick"), 17, 6)
+    assert len(render_frames(agent, "Walker2d-v4", n_frames=2, every=5)) == 2
