@@ -3,7 +3,8 @@
 Uses the latest 100k steps that every run of an algorithm has logged (after warm-up, at the steady rate of one
 update per 4 steps, and with evaluation episodes as long as the agent makes them by then) and scales to 1M.
 Runs that ran two at a time on a 2-core machine, one thread each, give the cost per run at that load. The last
-column is the run's own logged wall time (`wall_time_s`, summed over its segments) up to the last common step.
+column is the run's own logged wall time (`wall_time_s`, summed over its segments) up to the last common step;
+the one before it, the share of the 100k steps' wall time spent inside the agent's update (analysis.update_time_share).
     python benchmarks/run_cost.py [RESULT_DIR]     # default: the book's result set, analysis.RESULTS
 """
 import sys
@@ -11,15 +12,16 @@ from pathlib import Path
 
 import pandas as pd
 
-from ddpg_sac_lite.analysis import RESULTS
+from ddpg_sac_lite.analysis import RESULTS, update_time_share
 
 root = Path(sys.argv[1] if len(sys.argv) > 1 else RESULTS)
 print(f"{root}:")
 print("| algorithm | seeds | steps used | seconds per 100k steps (median) | extrapolated 1M steps (hours) "
-      "| logged wall time to the last common step (hours, median) |")
-print("| --- | --- | --- | --- | --- | --- |")
+      "| in the update (median) | logged wall time to the last common step (hours, median) |")
+print("| --- | --- | --- | --- | --- | --- | --- |")
 for algo_dir in sorted(p for p in root.iterdir() if p.is_dir()):
-    walls = [pd.read_csv(f).set_index("step")["wall_time_s"] for f in sorted(algo_dir.glob("seed*/progress.csv"))]
+    histories = [pd.read_csv(f) for f in sorted(algo_dir.glob("seed*/progress.csv"))]
+    walls = [h.set_index("step")["wall_time_s"] for h in histories]
     if not walls:
         continue
     end = min(int(w.index.max()) for w in walls) // 100_000 * 100_000
@@ -28,5 +30,6 @@ for algo_dir in sorted(p for p in root.iterdir() if p.is_dir()):
     per100k = float(pd.Series([w[end] - w[end - 100_000] for w in walls]).median())
     last = min(int(w.index.max()) for w in walls)
     total = float(pd.Series([w[last] for w in walls]).median())  # every segment's time, summed by the trainer
+    share = float(pd.Series([update_time_share(h, end - 100_000, end) for h in histories]).median())
     print(f"| {algo_dir.name} | {len(walls)} | {end - 100_000:,}-{end:,} | {per100k:.0f} | {per100k * 10 / 3600:.2f} "
-          f"| {total / 3600:.2f} (to {last:,}) |")
+          f"| {share:.0%} | {total / 3600:.2f} (to {last:,}) |")

@@ -143,6 +143,15 @@ def overestimation(groups: dict[str, list[pd.DataFrame]], until: int | None = No
     return pd.DataFrame(rows).set_index("algo")
 
 
+def update_time_share(history: pd.DataFrame, start: int, end: int) -> float:
+    """The share of a run's wall time between two logged steps spent inside agent.update, from its progress rows:
+    each row's updates since the last row, over its updates_per_s (timed around update alone), against the growth
+    of wall_time_s. The rest is acting, simulating, the replay buffer, evaluation and logging."""
+    rows = history[(history["step"] >= start) & (history["step"] <= end)]
+    in_update = (rows["updates"].diff() / rows["updates_per_s"]).iloc[1:].sum()
+    return float(in_update / (rows["wall_time_s"].iloc[-1] - rows["wall_time_s"].iloc[0]))
+
+
 def trend(histories: list[pd.DataFrame], column: str, until: int) -> float:
     """Least-squares slope of the seed-mean of `column` over the second half of training, per 100k steps."""
     steps, values = aligned([h[h["step"] <= until] for h in histories], column)

@@ -88,3 +88,11 @@ def test_overestimation_removes_the_soft_critics_entropy_bonus():
     assert table.loc["ddpg", "ratio"] == 1.5 and table.loc["ddpg", "entropy_bonus"] == 0.0
     assert np.isclose(table.loc["sac", "entropy_bonus"], 0.99 * 0.2 / 0.01)  # gamma alpha H / (1 - gamma) = 19.8
     assert np.isclose(table.loc["sac", "q_pred_reward_only"], 150.0 - 19.8)
+
+
+def test_update_time_share_counts_the_time_inside_updates():
+    """Rows every 1000 steps: 250 updates at 100 updates/s (2.5 s) in each 10 s of wall time, a quarter."""
+    h = pd.DataFrame({"step": [1000, 2000, 3000, 4000], "updates": [0, 250, 500, 750],
+                      "updates_per_s": [np.nan, 100.0, 100.0, 100.0], "wall_time_s": [5.0, 15.0, 25.0, 35.0]})
+    assert analysis.update_time_share(h, 1000, 4000) == 0.25
+    assert analysis.update_time_share(h, 2000, 3000) == 0.25
