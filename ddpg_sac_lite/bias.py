@@ -10,11 +10,17 @@ import numpy as np
 
 def selection_bias(n_actions: int, noise_std: float = 1.0, trials: int = 100_000,
                    seed: int = 0) -> tuple[float, float]:
-    """(E[max_k Q1_k], E[min(Q1, Q2) at argmax_k Q1_k]), both with true value 0: the bias of one critic's estimate
-    of its own greedy choice, and the bias of the clipped double-Q estimate of that choice, with a second critic
-    whose errors are independent of the first's."""
+    """Both biases, for K = n_actions actions whose true values are 0:
+
+    E[max_k Q1_k], one critic's estimate of its own greedy choice, and
+    E[min(Q1, Q2) at argmax_k Q1_k], the clipped double-Q estimate of the same
+    choice, with a second critic whose errors are independent of the first's.
+    """
     rng = np.random.default_rng(seed)
-    q1 = rng.normal(0.0, noise_std, (trials, n_actions))  # one critic's estimates of the K actions
-    q2 = rng.normal(0.0, noise_std, (trials, n_actions))  # a second critic, with independent errors
-    chosen = np.arange(trials), q1.argmax(axis=1)          # the action a greedy actor picks, by Q1
-    return float(q1[chosen].mean()), float(np.minimum(q1[chosen], q2[chosen]).mean())
+    # each row is one trial: the two critics' estimates of the K actions
+    q1 = rng.normal(0.0, noise_std, (trials, n_actions))
+    q2 = rng.normal(0.0, noise_std, (trials, n_actions))
+    chosen = np.arange(trials), q1.argmax(axis=1)  # the greedy choice by Q1
+    single = q1[chosen].mean()
+    clipped = np.minimum(q1[chosen], q2[chosen]).mean()
+    return float(single), float(clipped)
