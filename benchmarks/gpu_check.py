@@ -44,15 +44,16 @@ def check(name: str, ok: bool, detail: str = "") -> None:
 def no_host_sync_in_update(data, device: str) -> None:
     for name in VARIANTS:
         for precision in ("fp32", "bf16"):
-            run, agent, buf = ours(name, data, precision, device)
+            run = ours(name, data, precision, device)[0]
+            torch.cuda.set_sync_debug_mode("error")
             try:
-                torch.cuda.set_sync_debug_mode("error")
                 run(2)  # sampling a batch and updating on it, as the trainer does
-                torch.cuda.set_sync_debug_mode("default")
-                check(f"no host sync in {name} {precision} update", True)
             except RuntimeError as e:
-                torch.cuda.set_sync_debug_mode("default")
                 check(f"no host sync in {name} {precision} update", False, str(e).splitlines()[0])
+            else:
+                check(f"no host sync in {name} {precision} update", True)
+            finally:
+                torch.cuda.set_sync_debug_mode("default")
 
 
 def everything_on_the_device(data, device: str) -> None:

@@ -15,6 +15,7 @@ n_critics=2 (SB3's DDPG is its TD3 with policy_delay=1 and no target smoothing, 
 from __future__ import annotations
 
 import argparse
+import functools
 import statistics
 import time
 import warnings
@@ -64,7 +65,7 @@ def ours(name: str, data, precision: str, device: str = "cpu", batch: int = 256)
     agent.update(buf.sample(256))
     agent.update(buf.sample(256))
 
-    def run(n):
+    def run(n, batch=batch):
         for _ in range(n):
             agent.update(buf.sample(batch))
     return run, agent, buf
@@ -86,7 +87,7 @@ def sb3(name: str, data, device: str = "cpu", batch: int = 256):
         model.replay_buffer.add(obs[None], nxt[None], a[None], np.array([r]), np.array([d]), [{}])
     model.train(gradient_steps=2, batch_size=256)
 
-    def run(n):
+    def run(n, batch=batch):
         model.train(gradient_steps=n, batch_size=batch)
     return run
 
@@ -147,9 +148,10 @@ def main() -> None:
             # products are nearly free: what is left there is the fixed cost of an update (dispatch, autograd,
             # optimizer calls), which a larger batch does not amortize
             mine = {prec: ours(algo, data, prec) for prec in args.precision}
-            runs = {"sb3": sb3(algo, data), "sb3_fixed": sb3(algo, data, batch=FIXED_BATCH)}
+            peer = sb3(algo, data)
+            runs = {"sb3": peer, "sb3_fixed": functools.partial(peer, batch=FIXED_BATCH)}
             for prec in args.precision:
-                runs |= {prec: mine[prec][0], f"{prec}_fixed": ours(algo, data, prec, batch=FIXED_BATCH)[0]}
+                runs |= {prec: mine[prec][0], f"{prec}_fixed": functools.partial(mine[prec][0], batch=FIXED_BATCH)}
             rates = {k: [] for k in runs}
             for _ in range(args.reps):  # alternate, so that drifts of the machine hit both alike
                 for k, run in runs.items():

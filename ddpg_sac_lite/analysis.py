@@ -226,8 +226,9 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
             all_of(smaller.values()), failing(smaller, "a smaller gap for {}"))
     if "ddpg" in have:
         la, ra = trend(groups["ddpg"], "actor_loss", until), trend(groups["ddpg"], "test_return", until)
-        stall = {"the actor loss does not fall": la < 0, "the return still climbs": ra < 0.1 * test["ddpg"].mean()}
+        stall = {"the actor loss does not fall": bool(la < 0),
+                 "the return still climbs": bool(ra < 0.1 * test["ddpg"].mean())}
         add("DDPG's actor loss keeps falling while its return stalls",
             f"second-half slopes per 100k steps: actor loss {la:+.1f}, test return {ra:+.0f}",
-            None if np.isnan(la) else bool(all(stall.values())), failing({k: bool(v) for k, v in stall.items()}))
+            None if np.isnan(la) else all(stall.values()), failing(stall))
     return pd.DataFrame(out)
