@@ -54,7 +54,7 @@ VARIANTS = {"sac": ("sac", {}), "ddpg": ("ddpg", {}), "twin-ddpg": ("twin-ddpg",
 twin-ddpg-q1 does: that row is the same work."""
 
 
-def ours(name: str, data, precision: str, device: str = "cpu", batch: int = 256):
+def ours(name: str, data, precision: str, device: str = "cpu"):
     algo, extra = VARIANTS[name]
     config = make_config(algo, ENV, "paper", update_every=1, precision=precision, device=device, **extra)
     torch.manual_seed(0)
@@ -65,13 +65,13 @@ def ours(name: str, data, precision: str, device: str = "cpu", batch: int = 256)
     agent.update(buf.sample(256))
     agent.update(buf.sample(256))
 
-    def run(n, batch=batch):
+    def run(n, batch=256):
         for _ in range(n):
             agent.update(buf.sample(batch))
     return run, agent, buf
 
 
-def sb3(name: str, data, device: str = "cpu", batch: int = 256):
+def sb3(name: str, data, device: str = "cpu"):
     algo = VARIANTS[name][0]
     from stable_baselines3 import DDPG, SAC
     from stable_baselines3.common.logger import configure
@@ -87,7 +87,7 @@ def sb3(name: str, data, device: str = "cpu", batch: int = 256):
         model.replay_buffer.add(obs[None], nxt[None], a[None], np.array([r]), np.array([d]), [{}])
     model.train(gradient_steps=2, batch_size=256)
 
-    def run(n, batch=batch):
+    def run(n, batch=256):
         model.train(gradient_steps=n, batch_size=batch)
     return run
 
