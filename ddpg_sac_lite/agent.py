@@ -1,7 +1,9 @@
-"""What DDPG, twin DDPG and SAC share: critics and their targets, the optimizers, and the shape of one update.
+"""What DDPG, twin DDPG and SAC share: the critics and their targets, the optimizers,
+and the shape of one update.
 
-An update is always: fit the critics to a target (eq. 2 or 10), improve the actor against the frozen critics
-(eq. 4 or 13), then let the target networks follow (eq. 5). Subclasses supply the target and the actor loss.
+An update is always: fit the critics to a target (eq. 2 or 10), improve the actor
+against the frozen critics (eq. 4 or 13), then let the target networks follow (eq. 5).
+Subclasses supply the target and the actor loss.
 """
 from __future__ import annotations
 
@@ -20,18 +22,23 @@ class OffPolicyAgent(torch.nn.Module):
     critic_loss_scale = 1.0
     """Eq. (2) is a plain mean square; SAC's eq. (7) halves it."""
 
-    def __init__(self, config: Config, obs_dim: int, act_dim: int, actor: torch.nn.Module):
+    def __init__(self, config: Config, obs_dim: int, act_dim: int,
+                 actor: torch.nn.Module):
         super().__init__()
         self.config, self.obs_dim, self.act_dim = config, obs_dim, act_dim
         self.actor = actor
-        self.critic = CriticEnsemble(obs_dim, act_dim, config.hidden_sizes, config.n_critics)
-        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)  # starts as an exact copy
-        self.actor_optimizer = self._adam(self.actor.parameters(), config.actor_lr, config.actor_weight_decay)
-        self.critic_optimizer = self._adam(self.critic.parameters(), config.critic_lr, config.critic_weight_decay)
+        self.critic = CriticEnsemble(obs_dim, act_dim, config.hidden_sizes,
+                                     config.n_critics)
+        # the targets start as exact copies
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_optimizer = self._adam(self.actor.parameters(), config.actor_lr,
+                                          config.actor_weight_decay)
+        self.critic_optimizer = self._adam(self.critic.parameters(), config.critic_lr,
+                                           config.critic_weight_decay)
 
     @staticmethod
     def _adam(params, lr: float, weight_decay: float) -> torch.optim.Adam:
-        # the fused kernel does all parameters in one pass; it exists for CPU and CUDA tensors
+        # the fused kernel does all parameters in one pass; it exists for CPU and CUDA
         return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=True)
 
     # ---- to be supplied by each algorithm ----
@@ -50,7 +57,7 @@ class OffPolicyAgent(torch.nn.Module):
         raise NotImplementedError
 
     def reset_noise(self) -> None:
-        """Called at each episode start; the DDPG family restarts its noise process here."""
+        """Called at each episode start: the DDPG family restarts its noise process."""
 
     def act(self, obs: torch.Tensor) -> torch.Tensor:
         """The test-time (deterministic) action in [-1, 1]^D."""
@@ -60,10 +67,14 @@ class OffPolicyAgent(torch.nn.Module):
     def autocast(self):
         if self.config.precision != "bf16":
             return contextlib.nullcontext()
-        return torch.autocast(device_type=next(self.parameters()).device.type, dtype=torch.bfloat16)
+        device = next(self.parameters()).device
+        return torch.autocast(device_type=device.type, dtype=torch.bfloat16)
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
-        """One gradient step of critics and actor and one soft update. Returns detached tensors (no host sync)."""
+        """One gradient step of critics and actor and one soft update.
+
+        Returns detached tensors, so that the update needs no host sync.
+        """
         # critics: regress onto the target, eq. (2) for DDPG, eq. (9)-(10) for SAC
         with self.autocast():
             with torch.no_grad():
@@ -93,5 +104,5 @@ class OffPolicyAgent(torch.nn.Module):
         optimizer.step()
 
     def value_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """The critics' estimate that the targets use: the minimum over critics (one critic: Q1)."""
+        """The estimate the targets use: the minimum over critics (one critic: Q1)."""
         return self.critic(obs, action).min(dim=0).values

@@ -1,7 +1,9 @@
-"""Why a greedy actor overestimates, and what the minimum of two critics does about it: a Monte Carlo experiment.
+"""Why a greedy actor overestimates, and what the minimum of two critics does about it:
+a Monte Carlo experiment.
 
-K actions whose true values are all 0 are estimated with independent N(0, s^2) errors. Each estimate is unbiased,
-but the estimate of the action that maximizes them is not (Thrun and Schwartz 1993; Fujimoto et al. 2018).
+K actions whose true values are all 0 are estimated with independent N(0, s^2) errors.
+Each estimate is unbiased, but the estimate of the action that maximizes them is not
+(Thrun and Schwartz 1993; Fujimoto et al. 2018).
 """
 from __future__ import annotations
 

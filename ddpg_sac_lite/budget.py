@@ -1,8 +1,9 @@
-"""The one switch between reader budget (the default) and smoke budget (tests): DDPG_SAC_LITE_BUDGET=smoke.
+"""The one switch between reader budget (the default) and smoke budget (tests):
+DDPG_SAC_LITE_BUDGET=smoke.
 
-Notebooks write their step counts as budget(reader=..., smoke=...): a reader gets a few minutes of training that
-shows learning; `pytest --nbval-lax notebooks/` sets the smoke budget (notebooks/conftest.py) and checks that
-every cell runs.
+Notebooks write their step counts as budget(reader=..., smoke=...): a reader gets a
+few minutes of training that shows learning; `pytest --nbval-lax notebooks/` sets the
+smoke budget (notebooks/conftest.py) and checks that every cell runs.
 """
 from __future__ import annotations
 

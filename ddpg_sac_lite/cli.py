@@ -108,7 +108,9 @@ def cmd_verify(args) -> int:
     if stored.empty:
         raise ConfigError(f"{args.run_dir} has no progress row at or before step {args.steps}; pass a larger --steps")
     with tempfile.TemporaryDirectory() as tmp:
-        _, history = train(Config.from_dict(meta["config"]), run_dir=tmp, pause_at=args.steps, progress_bar=True)
+        # a bar on a terminal; none in a log file, where each redraw would append to one long line
+        _, history = train(Config.from_dict(meta["config"]), run_dir=tmp, pause_at=args.steps,
+                           progress_bar=sys.stderr.isatty())
     again = history[history["step"] <= args.steps].drop(columns=TIMING_COLUMNS).reset_index(drop=True)
     if again.equals(stored):
         print(f"{args.run_dir}: the {len(stored)} rows up to step {int(stored['step'].iloc[-1]):,} are identical")

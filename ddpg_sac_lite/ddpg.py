@@ -1,7 +1,8 @@
-"""DDPG (Lillicrap et al. 2015) and twin DDPG: one class, varied by `n_critics` and `actor_q`.
+"""DDPG (Lillicrap et al. 2015) and twin DDPG: one class, varied by two fields.
 
-n_critics=1 is the paper's DDPG (eq. 1-5). n_critics=2 is its twin DDPG: the target takes the minimum of two target
-critics (the clipped double-Q of Fujimoto et al. 2018), and the actor climbs min(Q1, Q2) ('min') or Q1 ('q1', TD3).
+n_critics=1 is the paper's DDPG (eq. 1-5). n_critics=2 is its twin DDPG: the target
+takes the minimum of two target critics (the clipped double-Q of Fujimoto et al. 2018),
+and the actor climbs min(Q1, Q2) (actor_q='min') or Q1 (actor_q='q1', as in TD3).
 """
 from __future__ import annotations
 
@@ -19,18 +20,26 @@ from .noise import make_noise
 
 class DDPG(OffPolicyAgent):
     def __init__(self, config: Config, obs_dim: int, act_dim: int):
-        super().__init__(config, obs_dim, act_dim, DeterministicActor(obs_dim, act_dim, config.hidden_sizes))
-        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)  # mu_phi_bar starts equal to mu_phi
-        self.noise = make_noise(config.noise, act_dim, config.noise_theta, config.noise_sigma, config.noise_dt,
+        actor = DeterministicActor(obs_dim, act_dim, config.hidden_sizes)
+        super().__init__(config, obs_dim, act_dim, actor)
+        # mu_phi_bar starts equal to mu_phi
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.noise = make_noise(config.noise, act_dim, config.noise_theta,
+                                config.noise_sigma, config.noise_dt,
                                 seed=config.seed + 1)
 
     def td_target(self, b: Batch) -> torch.Tensor:
-        """Eq. (2): y = r + gamma (1 - d) min_j Q_bar_j(s', mu_bar(s')); with one critic the min is Q_bar."""
-        next_q = self.critic_target(b.next_obs, self.actor_target(b.next_obs)).min(dim=0).values
+        """Eq. (2): y = r + gamma (1 - d) min_j Q_bar_j(s', mu_bar(s')).
+
+        With one critic, the minimum is Q_bar itself.
+        """
+        next_action = self.actor_target(b.next_obs)
+        next_q = self.critic_target(b.next_obs, next_action).min(dim=0).values
         return td_target(b.reward, b.terminated, next_q, self.config.gamma)
 
     def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, dict]:
-        """Eq. (4): ascend Q(s, mu_phi(s)); autograd applies the chain rule grad_a Q . grad_phi mu."""
+        """Eq. (4): ascend Q(s, mu_phi(s)); autograd applies the chain rule
+        grad_a Q . grad_phi mu."""
         action = self.actor(obs)
         if self.config.actor_q == "q1":
             q = self.critic(obs, action, first=1)[0]

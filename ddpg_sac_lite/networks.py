@@ -1,7 +1,8 @@
-"""Networks: an MLP, the deterministic actor of DDPG, the squashed Gaussian actor of SAC, and a critic ensemble.
+"""Networks: an MLP, the deterministic actor of DDPG, the squashed Gaussian actor of
+SAC, and a critic ensemble.
 
-The critics of one agent are a single module holding stacked weights, so that n critics cost one batched matmul
-per layer instead of n small ones.
+The critics of one agent are a single module holding stacked weights, so that n critics
+cost one batched matmul per layer instead of n small ones.
 """
 from __future__ import annotations
 
@@ -15,8 +16,12 @@ from .losses import gaussian_log_prob, tanh_log_det_jacobian
 
 
 def mlp(sizes: list[int], out_activation: nn.Module | None = None) -> nn.Sequential:
-    """Linear layers with ReLU between them. The ReLUs work in place: a linear layer's backward needs its input, not
-    its output, so overwriting the output costs autograd nothing and saves writing each activation a second time."""
+    """Linear layers with ReLU between them.
+
+    The ReLUs work in place: a linear layer's backward needs its input, not its output,
+    so overwriting the output costs autograd nothing and saves writing each activation a
+    second time.
+    """
     layers: list[nn.Module] = []
     for i in range(len(sizes) - 1):
         layers.append(nn.Linear(sizes[i], sizes[i + 1]))
@@ -41,29 +46,36 @@ class DeterministicActor(nn.Module):
 class SquashedGaussianActor(nn.Module):
     """pi_phi(a|s): u ~ N(mu(s), sigma(s)), a = tanh(u), eq. (14)-(16)."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple, log_std_min: float, log_std_max: float):
+    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple,
+                 log_std_min: float, log_std_max: float):
         super().__init__()
         self.trunk = mlp([obs_dim, *hidden])
         self.trunk.append(nn.ReLU(inplace=True))
-        self.head = nn.Linear(hidden[-1], 2 * act_dim)  # mean and log sigma from one matmul
+        # mean and log sigma from one matmul
+        self.head = nn.Linear(hidden[-1], 2 * act_dim)
         self.log_std_min, self.log_std_max = log_std_min, log_std_max
 
-    def distribution_params(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        mean, log_std = self.head(self.trunk(obs)).float().chunk(2, dim=-1)  # log-likelihoods in fp32 under bf16
+    def distribution_params(self, obs: torch.Tensor
+                            ) -> tuple[torch.Tensor, torch.Tensor]:
+        # .float(): the log-likelihoods are computed in fp32 under bf16 autocast
+        mean, log_std = self.head(self.trunk(obs)).float().chunk(2, dim=-1)
         return mean, log_std.clamp(self.log_std_min, self.log_std_max)
 
-    def sample(self, obs: torch.Tensor, with_log_prob: bool = True) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """A reparameterized action a = f_phi(eps; s), eq. (12), and its log-likelihood log pi(a|s), eq. (17).
+    def sample(self, obs: torch.Tensor, with_log_prob: bool = True
+               ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """A reparameterized action a = f_phi(eps; s), eq. (12), and its log-likelihood
+        log pi(a|s), eq. (17).
 
-        Acting needs no log-likelihood: with_log_prob=False skips it (same action, same random draw).
+        Acting needs no log-likelihood: with_log_prob=False skips it (same action, same
+        random draw).
         """
         mean, log_std = self.distribution_params(obs)
         eps = torch.randn_like(mean)
-        u = mean + log_std.exp() * eps                                   # eq. (15)
+        u = mean + log_std.exp() * eps                                        # eq. (15)
         if not with_log_prob:
             return torch.tanh(u), None
-        log_prob = gaussian_log_prob(eps, log_std) - tanh_log_det_jacobian(u)  # eq. (17)
-        return torch.tanh(u), log_prob                                    # eq. (16)
+        log_prob = gaussian_log_prob(eps, log_std) - tanh_log_det_jacobian(u)  # (17)
+        return torch.tanh(u), log_prob                                        # eq. (16)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """The test-time action: the squashed mean."""
@@ -71,7 +83,8 @@ class SquashedGaussianActor(nn.Module):
 
 
 class CriticEnsemble(nn.Module):
-    """n critics Q_theta_i(s, a) as one module: weights stacked to shape (n, in, out), evaluated by baddbmm.
+    """n critics Q_theta_i(s, a) as one module: weights stacked to shape (n, in, out),
+    evaluated by baddbmm.
 
     forward returns the n estimates stacked, shape (n, batch).
     """
@@ -83,28 +96,37 @@ class CriticEnsemble(nn.Module):
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
         for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
-            bound = 1.0 / math.sqrt(fan_in)  # nn.Linear's default initialisation, per critic
-            self.weights.append(nn.Parameter(torch.empty(n, fan_in, fan_out).uniform_(-bound, bound)))
-            self.biases.append(nn.Parameter(torch.empty(n, 1, fan_out).uniform_(-bound, bound)))
+            # nn.Linear's default initialisation, per critic
+            bound = 1.0 / math.sqrt(fan_in)
+            weight = torch.empty(n, fan_in, fan_out).uniform_(-bound, bound)
+            bias = torch.empty(n, 1, fan_out).uniform_(-bound, bound)
+            self.weights.append(nn.Parameter(weight))
+            self.biases.append(nn.Parameter(bias))
 
-    def forward(self, obs: torch.Tensor, act: torch.Tensor, first: int | None = None) -> torch.Tensor:
-        """Q_i(s, a) for every critic i, or only for the first `first` critics (TD3's actor needs Q_1 alone)."""
+    def forward(self, obs: torch.Tensor, act: torch.Tensor,
+                first: int | None = None) -> torch.Tensor:
+        """Q_i(s, a) for every critic i, or only for the first `first` critics (TD3's
+        actor needs Q_1 alone)."""
         layers = list(zip(self.weights, self.biases))
-        if first is not None:  # slice only when asked: the backward of a slice writes a zero-filled full-size copy
+        # slice only when asked: the backward of a slice writes a zero-filled full copy
+        if first is not None:
             layers = [(w[:first], b[:first]) for w, b in layers]
         *hidden, (w_out, b_out) = layers
         x = torch.cat([obs, act], dim=-1).expand(len(w_out), -1, -1)
         for w, b in hidden:
             x = torch.baddbmm(b, x, w).relu_()  # in place, as in mlp()
-        # the value itself stays fp32 under bf16 autocast, which would round a Q between 256 and 512 to an even number
+        # the value itself stays fp32 under bf16 autocast, which would round a Q between
+        # 256 and 512 to an even number
         with torch.autocast(x.device.type, enabled=False):
             return torch.baddbmm(b_out, x.float(), w_out).squeeze(-1)
 
 
 @contextlib.contextmanager
 def frozen(module: nn.Module):
-    """A forward pass inside this block records no gradient for the module's weights: the backward of that pass,
-    run inside or after the block, neither computes nor stores one for them (it still flows through to the inputs).
+    """A forward pass inside this block records no gradient for the module's weights.
+
+    The backward of that pass, run inside or after the block, neither computes nor
+    stores one for them (it still flows through to the inputs).
 
     Used for the critics during the actor step, where only the actor may change.
     """

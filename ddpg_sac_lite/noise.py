@@ -1,13 +1,18 @@
-"""Exploration noise for the DDPG family, eq. (1): mu'(s) = mu(s) + N. Each process owns its RNG, so it checkpoints."""
+"""Exploration noise for the DDPG family, eq. (1): mu'(s) = mu(s) + N.
+
+Each process owns its RNG, so it checkpoints.
+"""
 from __future__ import annotations
 
 import numpy as np
 
 
 class OrnsteinUhlenbeckNoise:
-    """x_{k+1} = x_k + theta (0 - x_k) dt + sigma sqrt(dt) n_k, n_k ~ N(0, I): temporally correlated noise.
+    """x_{k+1} = x_k + theta (0 - x_k) dt + sigma sqrt(dt) n_k, n_k ~ N(0, I):
+    temporally correlated noise.
 
-    Its stationary variance is sigma^2 dt / (1 - (1 - theta dt)^2), which tends to sigma^2 / (2 theta) as dt -> 0.
+    Its stationary variance is sigma^2 dt / (1 - (1 - theta dt)^2), which tends to
+    sigma^2 / (2 theta) as dt -> 0.
     """
 
     def __init__(self, dim: int, theta: float, sigma: float, dt: float, seed: int):
@@ -21,7 +26,8 @@ class OrnsteinUhlenbeckNoise:
 
     def __call__(self) -> np.ndarray:
         n = self.rng.standard_normal(self.x.shape)
-        self.x = self.x - self.theta * self.x * self.dt + self.sigma * np.sqrt(self.dt) * n
+        self.x = (self.x - self.theta * self.x * self.dt
+                  + self.sigma * np.sqrt(self.dt) * n)
         return self.x
 
     def stationary_variance(self) -> float:
@@ -36,13 +42,16 @@ class OrnsteinUhlenbeckNoise:
 
 
 class GaussianNoise(OrnsteinUhlenbeckNoise):
-    """Independent N(0, sigma^2) at each step: the OU process without memory (theta dt = 1, sigma sqrt(dt) = sigma)."""
+    """Independent N(0, sigma^2) at each step: the OU process without memory
+    (theta dt = 1, sigma sqrt(dt) = sigma).
+    """
 
     def __init__(self, dim: int, sigma: float, seed: int):
         super().__init__(dim, theta=1.0, sigma=sigma, dt=1.0, seed=seed)
 
 
-def make_noise(kind: str, dim: int, theta: float, sigma: float, dt: float, seed: int) -> OrnsteinUhlenbeckNoise:
+def make_noise(kind: str, dim: int, theta: float, sigma: float, dt: float,
+               seed: int) -> OrnsteinUhlenbeckNoise:
     if kind == "ou":
         return OrnsteinUhlenbeckNoise(dim, theta, sigma, dt, seed)
     if kind == "gaussian":

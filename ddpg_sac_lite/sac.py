@@ -1,4 +1,7 @@
-"""Soft Actor-Critic (Haarnoja et al. 2018a, b): eq. (6)-(13) and appendix A, with a fixed or learned temperature."""
+"""Soft Actor-Critic (Haarnoja et al. 2018a, b): eq. (6)-(13) and appendix A.
+
+The temperature alpha is either fixed or learned.
+"""
 from __future__ import annotations
 
 import torch
@@ -14,35 +17,45 @@ class SAC(OffPolicyAgent):
     critic_loss_scale = 0.5  # J_Q of eq. (7) carries a factor 1/2
 
     def __init__(self, config: Config, obs_dim: int, act_dim: int):
-        actor = SquashedGaussianActor(obs_dim, act_dim, config.hidden_sizes, config.log_std_min, config.log_std_max)
+        actor = SquashedGaussianActor(obs_dim, act_dim, config.hidden_sizes,
+                                      config.log_std_min, config.log_std_max)
         super().__init__(config, obs_dim, act_dim, actor)
         self.log_alpha = torch.nn.Parameter(torch.tensor(float(config.alpha)).log(),
                                             requires_grad=config.autotune_alpha)
-        self.target_entropy = -float(act_dim) if config.target_entropy is None else config.target_entropy
+        self.target_entropy = (-float(act_dim) if config.target_entropy is None
+                               else config.target_entropy)
         if config.autotune_alpha:
-            self.alpha_optimizer = torch.optim.Adam([self.log_alpha], lr=config.alpha_lr)
+            self.alpha_optimizer = torch.optim.Adam([self.log_alpha],
+                                                    lr=config.alpha_lr)
 
     @property
     def alpha(self) -> torch.Tensor:
         return self.log_alpha.detach().exp()
 
     def td_target(self, b: Batch) -> torch.Tensor:
-        """Eq. (10) with eq. (8): y = r + gamma (1 - d) [min_j Q_bar_j(s', a') - alpha log pi(a'|s')], a' ~ pi(.|s')."""
+        """Eq. (10) with eq. (8), a' ~ pi(.|s'):
+
+        y = r + gamma (1 - d) [min_j Q_bar_j(s', a') - alpha log pi(a'|s')].
+        """
         next_action, next_log_prob = self.actor.sample(b.next_obs)
         min_next_q = self.critic_target(b.next_obs, next_action).min(dim=0).values
-        return td_target(b.reward, b.terminated, soft_value(min_next_q, next_log_prob, self.alpha), self.config.gamma)
+        next_value = soft_value(min_next_q, next_log_prob, self.alpha)
+        return td_target(b.reward, b.terminated, next_value, self.config.gamma)
 
     def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, dict]:
-        """Eq. (13): alpha log pi(f(eps; s)|s) - min_i Q_i(s, f(eps; s)), the action reparameterized by eq. (12)."""
+        """Eq. (13): alpha log pi(f(eps; s)|s) - min_i Q_i(s, f(eps; s)), the action
+        reparameterized by eq. (12)."""
         action, log_prob = self.actor.sample(obs)
         min_q = self.critic(obs, action).min(dim=0).values
         return sac_policy_loss(log_prob, min_q, self.alpha), {"log_prob": log_prob}
 
     def after_actor_step(self, info: dict) -> None:
         log_prob = info.pop("log_prob")
-        info["entropy"] = -log_prob.detach().mean()  # a one-sample estimate of H(pi(.|s))
+        # a one-sample estimate of H(pi(.|s))
+        info["entropy"] = -log_prob.detach().mean()
         if self.config.autotune_alpha:
-            self._step(self.alpha_optimizer, temperature_loss(self.log_alpha, log_prob, self.target_entropy))
+            loss = temperature_loss(self.log_alpha, log_prob, self.target_entropy)
+            self._step(self.alpha_optimizer, loss)
         info["alpha"] = self.alpha
 
     def explore(self, obs: torch.Tensor) -> torch.Tensor:

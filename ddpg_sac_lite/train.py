@@ -250,17 +250,21 @@ class Trainer:
     def run(self, pause_at: int | None = None):
         """Train until config.total_steps; returns (agent, history as a DataFrame).
 
-        pause_at: stop early at the first episode end at or after this step, with a checkpoint, so that a later
-        resume continues exactly (used to advance many long runs in turns).
+        pause_at: stop early at the first episode end at or after this step, with a
+        checkpoint, so that a later resume continues exactly (used to advance many
+        long runs in turns).
         """
         cfg, st = self.config, self.state
-        self._session_start, self._wall_at_start, self._last_check = time.perf_counter(), st.wall_time_s, st.step
+        self._session_start, self._wall_at_start, self._last_check = (
+            time.perf_counter(), st.wall_time_s, st.step)
         bar = self._progress_bar()
         while st.step < cfg.total_steps:
             done = self._collect_step()
-            if st.step > cfg.warmup_steps and st.step % cfg.update_every == 0 and len(self.buffer) >= cfg.batch_size:
+            if (st.step > cfg.warmup_steps and st.step % cfg.update_every == 0
+                    and len(self.buffer) >= cfg.batch_size):
                 self._update()
-            # episode end, progress row, checkpoint: in this order, so that a resumed run repeats exactly
+            # episode end, progress row, checkpoint: in this order, so that a resumed
+            # run repeats exactly
             if done:
                 self._end_episode(bar)
             if st.step % cfg.eval_every == 0 or st.step == cfg.total_steps:
@@ -268,7 +272,8 @@ class Trainer:
                 self._log_row()
             if done:
                 pause = pause_at is not None and st.step >= pause_at
-                due = st.step - st.last_checkpoint_step >= cfg.checkpoint_every or st.step == cfg.total_steps
+                due = (st.step - st.last_checkpoint_step >= cfg.checkpoint_every
+                       or st.step == cfg.total_steps)
                 if self.run_dir is not None and (due or pause):
                     self._save_checkpoint()
                 self._start_episode()
@@ -286,15 +291,19 @@ class Trainer:
         return self.agent, pd.DataFrame(self.history, columns=COLUMNS)
 
     def _collect_step(self) -> bool:
-        """One environment step with the behaviour policy; the transition goes to the buffer. True at an episode end."""
+        """One environment step with the behaviour policy; the transition goes to the
+        buffer. True at an episode end.
+        """
         if self.state.step < self.config.warmup_steps:
             action = self.action_rng.uniform(-1.0, 1.0, self.agent.act_dim)
         else:
             with torch.inference_mode():  # no autograd bookkeeping for acting
                 obs = torch.as_tensor(self.obs, dtype=torch.float32, device=self.device)
                 action = self.agent.explore(obs).cpu().numpy()
-        next_obs, reward, terminated, truncated, _ = self.env.step(self.scaler.to_env(action))
-        self.buffer.add(self.obs, action, reward, next_obs, float(terminated))  # d = terminated, never truncated
+        next_obs, reward, terminated, truncated, _ = self.env.step(
+            self.scaler.to_env(action))
+        # d = terminated, never truncated
+        self.buffer.add(self.obs, action, reward, next_obs, float(terminated))
         self.obs = next_obs
         self.episode_return += float(reward)
         self.state.step += 1

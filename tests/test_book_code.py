@@ -1,0 +1,86 @@
+"""The code a reader sees in the book fits the book's code column.
+
+The chapters show package source through `literalinclude` with `:pyobject:` and run
+visible code cells, and the book renders the notebooks; the column of the HTML theme shows
+about 88 characters before a line scrolls sideways. Hidden cells (remove-cell,
+remove-input) are not checked.
+"""
+from __future__ import annotations
+
+import ast
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHAPTERS = sorted((ROOT / "book").glob("*.md"))
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+WIDTH = 88
+HIDDEN = {"remove-cell", "remove-input"}
+
+
+def included_objects() -> list[tuple[str, str, str]]:
+    """(chapter, source file, object) for every literalinclude ... :pyobject: in the book."""
+    found = []
+    for chapter in CHAPTERS:
+        for path, name in re.findall(r"```\{literalinclude\} (\S+)\n:pyobject: (\S+)",
+                                     chapter.read_text()):
+            found.append((chapter.name, path, name))
+    return found
+
+
+def object_lines(source: Path, dotted: str) -> list[str]:
+    """The lines of a class or function, decorators included, found as Sphinx finds it."""
+    body, node = ast.parse(source.read_text()).body, None
+    for part in dotted.split("."):
+        node = next(n for n in body if getattr(n, "name", None) == part)
+        body = getattr(node, "body", [])
+    first = min([node.lineno, *(d.lineno for d in getattr(node, "decorator_list", []))])
+    return source.read_text().splitlines()[first - 1:node.end_lineno]
+
+
+def visible_cells(chapter: Path) -> list[tuple[int, list[str]]]:
+    """(first line number, lines) of the code cells whose input the book shows."""
+    cells, lines, i = [], chapter.read_text().splitlines(), 0
+    while i < len(lines):
+        if lines[i].startswith("```{code-cell}"):
+            start, i = i + 1, i + 1
+            while not lines[i].startswith("```"):
+                i += 1
+            source = lines[start:i]
+            options = [l for l in source if l.startswith(":")]
+            tags = set(re.findall(r"[\w-]+", " ".join(l for l in options if "tags" in l)))
+            if not tags & HIDDEN:
+                cells.append((start + 1, source))
+        i += 1
+    return cells
+
+
+def test_every_include_is_found():
+    # each literalinclude names a :pyobject:, so the checks below see all the shown code
+    directives = sum(c.read_text().count("```{literalinclude}") for c in CHAPTERS)
+    assert directives > 0 and len(included_objects()) == directives
+
+
+@pytest.mark.parametrize("chapter, path, name", included_objects())
+def test_included_source_fits_the_column(chapter, path, name):
+    lines = object_lines((ROOT / "book" / path).resolve(), name)
+    long = [f"{len(l)}: {l.strip()[:50]}" for l in lines if len(l) > WIDTH]
+    assert not long, f"{chapter} shows {path}:{name} with lines over {WIDTH} columns: {long}"
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.name)
+def test_visible_code_cells_fit_the_column(chapter):
+    long = [f"line {start + k}: {len(l)}" for start, cell in visible_cells(chapter)
+            for k, l in enumerate(cell) if len(l) > WIDTH and not l.startswith(":")]
+    assert not long, f"{chapter.name}: code cells with lines over {WIDTH} columns: {long}"
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_code_fits_the_column(notebook):
+    cells = json.loads(notebook.read_text())["cells"]
+    long = [f"cell {i}: {len(l)}" for i, c in enumerate(cells) if c["cell_type"] == "code"
+            for l in "".join(c["source"]).splitlines() if len(l) > WIDTH]
+    assert not long, f"{notebook.name}: code lines over {WIDTH} columns: {long}"
