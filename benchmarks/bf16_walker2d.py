@@ -1,6 +1,7 @@
 """Does bf16 autocast change learning on Walker2d-v4? The committed fp32 runs against the same runs in bf16.
 
-Both sets are `reproduce` runs of the paper preset, seeds 0-2, differing only in `precision`:
+Both sets are `reproduce` runs of the paper preset, differing only in `precision`; they are compared on the seeds
+both have (0-2; the bf16 set has more):
 
     python -m ddpg_sac_lite reproduce --out results/walker2d-v4-bf16 --seeds 0 1 2 --every 100000 \\
         --pause-at 300000 --set precision=bf16
@@ -28,7 +29,7 @@ def main() -> pd.DataFrame:
     roots = analysis.sets_by(HERE.parent / "results" / "walker2d-v4*", "precision")
     if not {"fp32", "bf16"} <= set(roots):
         raise SystemExit(f"need one fp32 and one bf16 result set under results/walker2d-v4*, found {roots}")
-    sets = {p: analysis.load_results(roots[p]) for p in ["fp32", "bf16"]}
+    sets = analysis.load_matched({p: roots[p] for p in ["fp32", "bf16"]})  # the seeds both sets have
     table = analysis.compare(sets["fp32"], sets["bf16"]).rename(columns=lambda c: c.replace("base", "fp32")
                                                                 .replace("other", "bf16"))
     if table.empty:

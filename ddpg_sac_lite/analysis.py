@@ -11,9 +11,10 @@ from .plotting import aligned, bootstrap_ci, group_runs
 ORDER = ["ddpg", "twin-ddpg", "sac"]
 
 RESULTS = "results/walker2d-v4-bf16"
-"""The result set the book and the README figure read, relative to the repository root: the nine paper runs to 1M
-steps, trained with `--set precision=bf16` (the actors' and the critics' hidden matmuls in bf16, a cheaper update).
-The same nine runs in fp32 stop at 300k steps in results/walker2d-v4; the Performance chapter compares the sets."""
+"""The result set the book and the README figure read, relative to the repository root: the paper runs (every
+algorithm, several seeds) to 1M steps, trained with `--set precision=bf16` (the actors' and the critics' hidden
+matmuls in bf16, a cheaper update). The fp32 runs of seeds 0-2 stop at 300k steps in results/walker2d-v4; the
+Performance chapter compares the sets."""
 
 PUBLISHED = pd.DataFrame([
     # source, algorithm, value, what was measured, budget, env version
@@ -35,6 +36,22 @@ def load_results(root: str | Path) -> dict[str, list[pd.DataFrame]]:
     """{algo: [progress DataFrame per seed]} for every run directory under root (root/ALGO/seedS/)."""
     groups = group_runs(sorted(p.parent for p in Path(root).glob("*/seed*/progress.csv")))
     return {a: groups[a] for a in ORDER if a in groups}
+
+
+def load_matched(roots: dict[str, str | Path]) -> dict[str, dict[str, list[pd.DataFrame]]]:
+    """{set name: {algo: [progress per seed]}} for result sets that differ in one setting, each limited to the
+    algorithms and seeds that every set has, so that a comparison of the sets compares the same seeds."""
+    def seeds(root, algo: str) -> set[str]:
+        return {p.parent.name for p in Path(root, algo).glob("seed*/progress.csv")}
+
+    algos = set.intersection(*({p.parent.parent.name for p in Path(r).glob("*/seed*/progress.csv")}
+                               for r in roots.values()))
+    matched = {name: {} for name in roots}
+    for algo in [a for a in ORDER if a in algos]:
+        common = sorted(set.intersection(*(seeds(r, algo) for r in roots.values())))
+        for name, root in roots.items():
+            matched[name].update(group_runs([Path(root, algo, s) for s in common]))
+    return matched
 
 
 def config_values(root: str | Path, field: str) -> set:
@@ -181,28 +198,33 @@ def all_of(checks) -> bool | None:
 def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
     """The paper's claims, each with the numbers that test it and a verdict from our data.
 
-    A verdict is "supported" or "not supported" only where the 95% bootstrap intervals over seeds separate the
-    numbers compared; where they do not, it is "inconclusive": these seeds cannot tell.
+    A verdict is "supported" or "not supported" only where a 95% bootstrap interval over seeds (of a difference,
+    a ratio or a slope) settles the question; where it does not, it is "inconclusive", with what these seeds
+    cannot tell apart. A claim made of several comparisons lists each one's outcome.
     """
     until = until or common_step(groups)
     test, train = _finals(groups, until), _finals(groups, until, "train_return")
     have = set(groups)
     out = []
 
-    def add(claim, numbers, holds, why_not=""):
-        """why_not: in which way the data contradict the claim, said beside a "not supported" verdict."""
+    def add(claim, numbers, holds, why_not="", why_unsure="the 95% interval of the difference holds 0"):
+        """why_not: how the data contradict the claim; why_unsure: what the seeds cannot tell apart."""
         verdict = {True: "supported", False: f"not supported: {why_not}",
-                   None: "inconclusive (the intervals overlap)"}[holds]
+                   None: f"inconclusive: {why_unsure}"}[holds]
         out.append({"claim": claim, "our numbers": numbers, "verdict": verdict})
 
-    def failing(checks: dict, say: str = "{}") -> str:
-        return say.format(", ".join(what for what, holds in checks.items() if holds is False))
+    def failing(checks: dict, say: str = "{}", outcome=False) -> str:
+        return say.format(", ".join(what for what, holds in checks.items() if holds is outcome))
 
     if {"ddpg", "twin-ddpg", "sac"} <= have:
         order = sorted(have, key=lambda a: -test[a].mean())
-        steps = {f"{a} below {b}": _above(test[a], test[b]) for a, b in [("sac", "twin-ddpg"), ("twin-ddpg", "ddpg")]}
+        pairs = [("sac", "twin-ddpg"), ("twin-ddpg", "ddpg")]
+        steps = {f"{a} below {b}": _above(test[a], test[b]) for a, b in pairs}
+        outcome = {True: "separated", False: "reversed", None: "cannot tell"}
+        each = "; ".join(f"{a} above {b}: {outcome[_above(test[a], test[b])]}" for a, b in pairs)
         add("SAC best, then twin DDPG, then DDPG (test return)",
-            " > ".join(f"{a} {test[a].mean():.0f}" for a in order), all_of(steps.values()), failing(steps))
+            " > ".join(f"{a} {test[a].mean():.0f}" for a in order) + f" ({each})", all_of(steps.values()),
+            failing(steps), failing(steps, "cannot separate {}", outcome=None).replace(" below ", " from "))
     if {"ddpg", "twin-ddpg"} <= have:
         d, t = test["ddpg"], test["twin-ddpg"]
         ratio = t.mean() / d.mean() if d.mean() > 0 else np.nan
@@ -214,21 +236,28 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
                  else False if hi < about_double[0] or lo > about_double[1] else None)
         add("the double-Q trick about doubles DDPG's return",
             f"twin / DDPG = {ratio:.2f} [{lo:.2f}, {hi:.2f}]" if not np.isnan(ratio) else "DDPG's return is not positive",
-            holds, f"its interval lies {'above' if lo > about_double[1] else 'below'} {about_double[0]}-{about_double[1]}")
+            holds, f"its interval lies {'above' if lo > about_double[1] else 'below'} {about_double[0]}-{about_double[1]}",
+            f"its interval reaches both inside and outside {about_double[0]}-{about_double[1]}")
     gaps = {a: test[a] - train[a] for a in groups}  # paired by seed
     signs = {a: _above(g, np.zeros(1)) for a, g in gaps.items()}
     add("test return above training return for every algorithm",
         ", ".join(f"{a} {g.mean():+.0f}" for a, g in gaps.items()), all_of(signs.values()),
-        failing(signs, "test below training return for {}"))
+        failing(signs, "test below training return for {}"),
+        failing(signs, "the interval of test - training return holds 0 for {}", outcome=None))
     if "sac" in have and len(have) > 1:
         smaller = {a: _above(np.abs(gaps[a]), np.abs(gaps["sac"])) for a in gaps if a != "sac"}
         add("the train-test gap is smallest for SAC", ", ".join(f"{a} {np.abs(g).mean():.0f}" for a, g in gaps.items()),
-            all_of(smaller.values()), failing(smaller, "a smaller gap for {}"))
+            all_of(smaller.values()), failing(smaller, "a smaller gap for {}"),
+            failing(smaller, "cannot separate SAC's gap from that of {}", outcome=None))
     if "ddpg" in have:
-        la, ra = trend(groups["ddpg"], "actor_loss", until), trend(groups["ddpg"], "test_return", until)
-        stall = {"the actor loss does not fall": bool(la < 0),
-                 "the return still climbs": bool(ra < 0.1 * test["ddpg"].mean())}
+        # one slope per seed, so that each half of the claim is judged by an interval over seeds
+        la = np.array([trend([h], "actor_loss", until) for h in groups["ddpg"]])
+        ra = np.array([trend([h], "test_return", until) for h in groups["ddpg"]])
+        stalled_below = np.array([0.1 * test["ddpg"].mean()])  # "stalls": under 10% of the return per 100k steps
+        stall = {"the actor loss does not fall": None if np.isnan(la).any() else _above(np.zeros(1), la),
+                 "the return still climbs": None if np.isnan(ra).any() else _above(stalled_below, ra)}
         add("DDPG's actor loss keeps falling while its return stalls",
-            f"second-half slopes per 100k steps: actor loss {la:+.1f}, test return {ra:+.0f}",
-            None if np.isnan(la) else all(stall.values()), failing(stall))
+            f"second-half slopes per 100k steps, mean over seeds: actor loss {la.mean():+.1f}, "
+            f"test return {ra.mean():+.0f} (a stall: below {stalled_below[0]:+.0f})",
+            all_of(stall.values()), failing(stall), failing(stall, "cannot tell whether {}", outcome=None))
     return pd.DataFrame(out)

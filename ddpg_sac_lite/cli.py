@@ -35,24 +35,27 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _train_args(sub.add_parser("train", help="train one agent"))
     ev = sub.add_parser("evaluate", help="evaluate a run's deterministic policy")
-    ev.add_argument("run_dir")
-    ev.add_argument("--episodes", type=int, default=10)
+    ev.add_argument("run_dir", help="a run directory made by train (its actor.pt and config.json)")
+    ev.add_argument("--episodes", type=int, default=10, help="test episodes (default 10)")
     ev.add_argument("--seed", type=int, default=12345, help="seed of the first test episode")
     pl = sub.add_parser("plot", help="plot learning curves of one or more runs (mean and 95%% CI per algorithm)")
-    pl.add_argument("run_dirs", nargs="+")
+    pl.add_argument("run_dirs", nargs="+", help="run directories; runs of one algorithm are averaged")
     pl.add_argument("--out", required=True, help="output image, e.g. curves.png")
     vf = sub.add_parser("verify", help="retrain the first steps of a run from its config.json and compare with "
                                        "its progress rows")
-    vf.add_argument("run_dir")
+    vf.add_argument("run_dir", help="a run directory with config.json and progress.csv")
     vf.add_argument("--steps", type=int, default=20_000, help="how many steps to retrain (default 20000)")
     rp = sub.add_parser("reproduce", help="the paper's comparison: every algorithm x seed, resumable")
-    rp.add_argument("--out", default="results/walker2d-v4")
-    rp.add_argument("--env", default="Walker2d-v4")
-    rp.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
-    rp.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
-    rp.add_argument("--steps", type=int, default=1_000_000)
+    rp.add_argument("--out", default="runs/walker2d-v4",
+                    help="result directory, one OUT/ALGO/seedS run directory per run (default runs/walker2d-v4; "
+                         "the committed set is results/walker2d-v4-bf16, with --set precision=bf16)")
+    rp.add_argument("--env", default="Walker2d-v4", help="gymnasium environment id (default Walker2d-v4)")
+    rp.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS, help="default: all three")
+    rp.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], help="default: 0 1 2")
+    rp.add_argument("--steps", type=int, default=1_000_000, help="steps per run (default 1000000)")
     rp.add_argument("--jobs", type=int, default=2, help="runs in parallel, one thread each")
-    rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE")
+    rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
+                    help="a Config override for every run, as for train (repeatable)")
     rp.add_argument("--pause-at", type=int, metavar="STEP",
                     help="advance every run to STEP only (checkpointed), so that all runs progress in turns")
     rp.add_argument("--every", type=int, metavar="STEPS",

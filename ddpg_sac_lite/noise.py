@@ -33,6 +33,15 @@ class OrnsteinUhlenbeckNoise:
     def stationary_variance(self) -> float:
         return self.sigma ** 2 * self.dt / (1.0 - (1.0 - self.theta * self.dt) ** 2)
 
+    def variance_after(self, k: int) -> float:
+        """The variance of x_k for a process restarted at 0, as at an episode's start.
+
+        v_{k+1} = (1 - theta dt)^2 v_k + sigma^2 dt from v_0 = 0 sums to
+        v_k = v (1 - (1 - theta dt)^{2k}), v the stationary variance.
+        """
+        memory = 1.0 - self.theta * self.dt
+        return self.stationary_variance() * (1.0 - memory ** (2 * k))
+
     def state_dict(self) -> dict:
         return {"x": self.x.copy(), "rng": self.rng.bit_generator.state}
 

@@ -56,7 +56,9 @@ def verdicts(groups) -> dict[str, str]:
 
 
 def test_claims_are_supported_where_the_data_say_so_and_inconclusive_where_seeds_cannot_tell():
-    clear = {"ddpg": runs(1000.0), "twin-ddpg": runs(2000.0, seed=1), "sac": runs(3000.0, seed=2)}
+    # 100 rows: long enough for each seed's slope over the second half to be precise
+    clear = {"ddpg": runs(1000.0, steps=100), "twin-ddpg": runs(2000.0, steps=100, seed=1),
+             "sac": runs(3000.0, steps=100, seed=2)}
     v = verdicts(clear)
     assert v["SAC best, then"] == "supported"
     assert v["the double-Q trick"] == "supported"  # 2000 / 1000, tight intervals
@@ -69,7 +71,11 @@ def test_claims_are_supported_where_the_data_say_so_and_inconclusive_where_seeds
     assert verdicts(rising)["DDPG's actor loss"] == "not supported: the return still climbs"
     noisy = {"ddpg": runs(1000.0, noise=2000.0), "twin-ddpg": runs(2000.0, noise=2000.0, seed=1),
              "sac": runs(3000.0, noise=2000.0, seed=2)}
-    assert verdicts(noisy)["SAC best, then"].startswith("inconclusive")
+    assert verdicts(noisy)["SAC best, then"].startswith("inconclusive: cannot separate ")
+    # the ordering reports each of its two comparisons
+    numbers = analysis.claims(clear).set_index("claim")["our numbers"].iloc[0]
+    assert numbers.endswith("(sac above twin-ddpg: separated; twin-ddpg above ddpg: separated)")
+    assert verdicts(noisy)["DDPG's actor loss"].startswith("inconclusive: cannot tell whether")
     tripled = {"ddpg": runs(1000.0), "twin-ddpg": runs(3000.0, seed=1)}
     assert verdicts(tripled)["the double-Q trick"] == "not supported: its interval lies above 1.5-2.5"  # 3000 / 1000
     overfit = {a: [h.assign(train_return=h["test_return"] + 50.0) for h in hs] for a, hs in clear.items()}
@@ -96,3 +102,19 @@ def test_update_time_share_counts_the_time_inside_updates():
                       "updates_per_s": [np.nan, 100.0, 100.0, 100.0], "wall_time_s": [5.0, 15.0, 25.0, 35.0]})
     assert analysis.update_time_share(h, 1000, 4000) == 0.25
     assert analysis.update_time_share(h, 2000, 3000) == 0.25
+
+
+def test_load_matched_keeps_the_algorithms_and_seeds_every_set_has(tmp_path):
+    import json
+    layout = {"a": {"sac": [0, 1], "twin-ddpg": [0]}, "b": {"sac": [0, 1, 2], "ddpg": [0, 1]}}
+    for root, algos in layout.items():
+        for algo, seeds in algos.items():
+            for seed in seeds:
+                d = tmp_path / root / algo / f"seed{seed}"
+                d.mkdir(parents=True)
+                (d / "config.json").write_text(json.dumps({"config": {"algo": algo}}))
+                runs(100.0 * (seed + 1), seeds=1)[0].to_csv(d / "progress.csv", index=False)
+    matched = analysis.load_matched({"a": tmp_path / "a", "b": tmp_path / "b"})
+    assert {name: list(groups) for name, groups in matched.items()} == {"a": ["sac"], "b": ["sac"]}
+    for groups in matched.values():  # seeds 0 and 1, in order, in both sets
+        assert [round(h["test_return"].mean(), -2) for h in groups["sac"]] == [100.0, 200.0]

@@ -1,6 +1,7 @@
 """Each equation of the paper checked numerically on small tensors."""
 import math
 
+import numpy as np
 import pytest
 import torch
 from torch.distributions import Normal, TransformedDistribution
@@ -128,10 +129,22 @@ def test_critic_ensemble_equals_independent_linear_critics():
         assert torch.allclose(q[i], x.squeeze(-1), atol=1e-6)
 
 
+def expected_max_of_clipped(k: int, s: float) -> float:
+    """E[max of k iid min(X, Y)], X, Y ~ N(0, s^2), by integrating x dF over a fine grid:
+    min(X, Y) has CDF G = 1 - (1 - Phi)^2, and the max of k of them has CDF G^k."""
+    x = np.linspace(-10 * s, 10 * s, 200_001)
+    phi = 0.5 * (1 + np.vectorize(math.erf)(x / (s * math.sqrt(2))))
+    cdf = (1 - (1 - phi) ** 2) ** k
+    return float(np.sum(0.5 * (x[1:] + x[:-1]) * np.diff(cdf)))
+
+
 def test_selection_bias_matches_order_statistics():
     """Known answers: the max of 10 standard normals has mean 1.5388; the min of two has mean -1/sqrt(pi)."""
     from ddpg_sac_lite.bias import selection_bias
-    single, clipped = selection_bias(1, trials=200_000)
+    single, clipped, own = selection_bias(1, trials=200_000)
     assert abs(single) < 0.01 and abs(clipped + 1 / math.sqrt(math.pi)) < 0.01
-    single, clipped = selection_bias(10, noise_std=2.0, trials=200_000)
+    assert own == clipped  # with one action, both clipped estimates see the same choice
+    single, clipped, own = selection_bias(10, noise_std=2.0, trials=200_000)
     assert abs(single - 2.0 * 1.5388) < 0.02 and -0.5 < clipped < 0.5 * single
+    # maximizing the clipped estimate itself still overestimates, but less than one critic
+    assert abs(own - expected_max_of_clipped(10, 2.0)) < 0.02 and clipped < own < single

@@ -18,6 +18,18 @@ def test_ou_stationary_variance(theta, sigma, dt):
     assert np.all(noise.x == 0)
 
 
+@pytest.mark.parametrize("dt", [1e-2, 1.0])
+def test_ou_variance_after_a_restart(dt):
+    # an episode starts the process at 0; its variance then grows towards the stationary one
+    noise = OrnsteinUhlenbeckNoise(20000, 0.15, 0.2, dt, seed=0)
+    for k in range(1, 101):
+        x = noise()
+        if k in (1, 20, 100):
+            assert np.var(x) == pytest.approx(noise.variance_after(k), rel=0.05)
+    assert noise.variance_after(1) == pytest.approx(0.2 ** 2 * dt)  # one step: sigma^2 dt
+    assert noise.variance_after(10 ** 6) == pytest.approx(noise.stationary_variance())
+
+
 def test_ou_is_temporally_correlated_gaussian_is_not():
     ou, g = OrnsteinUhlenbeckNoise(1, 0.15, 0.2, 1e-2, seed=1), GaussianNoise(1, 0.2, seed=1)
     for proc, low, high in [(ou, 0.95, 1.0), (g, -0.1, 0.1)]:
