@@ -200,7 +200,7 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
 
     A verdict is "supported" or "not supported" only where a 95% bootstrap interval over seeds (of a difference,
     a ratio or a slope) settles the question; where it does not, it is "inconclusive", with what these seeds
-    cannot tell apart. A claim made of several comparisons lists each one's outcome.
+    cannot tell apart. The ordering claim lists the outcome of each of its two comparisons.
     """
     until = until or common_step(groups)
     test, train = _finals(groups, until), _finals(groups, until, "train_return")
@@ -237,7 +237,8 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
         add("the double-Q trick about doubles DDPG's return",
             f"twin / DDPG = {ratio:.2f} [{lo:.2f}, {hi:.2f}]" if not np.isnan(ratio) else "DDPG's return is not positive",
             holds, f"its interval lies {'above' if lo > about_double[1] else 'below'} {about_double[0]}-{about_double[1]}",
-            f"its interval reaches both inside and outside {about_double[0]}-{about_double[1]}")
+            "the ratio is undefined, DDPG's return not being positive" if np.isnan(ratio)
+            else f"its interval reaches both inside and outside {about_double[0]}-{about_double[1]}")
     gaps = {a: test[a] - train[a] for a in groups}  # paired by seed
     signs = {a: _above(g, np.zeros(1)) for a, g in gaps.items()}
     add("test return above training return for every algorithm",

@@ -76,6 +76,9 @@ def test_claims_are_supported_where_the_data_say_so_and_inconclusive_where_seeds
     numbers = analysis.claims(clear).set_index("claim")["our numbers"].iloc[0]
     assert numbers.endswith("(sac above twin-ddpg: separated; twin-ddpg above ddpg: separated)")
     assert verdicts(noisy)["DDPG's actor loss"].startswith("inconclusive: cannot tell whether")
+    negative = {"ddpg": runs(-100.0), "twin-ddpg": runs(2000.0, seed=1)}
+    assert verdicts(negative)["the double-Q trick"] == \
+        "inconclusive: the ratio is undefined, DDPG's return not being positive"
     tripled = {"ddpg": runs(1000.0), "twin-ddpg": runs(3000.0, seed=1)}
     assert verdicts(tripled)["the double-Q trick"] == "not supported: its interval lies above 1.5-2.5"  # 3000 / 1000
     overfit = {a: [h.assign(train_return=h["test_return"] + 50.0) for h in hs] for a, hs in clear.items()}

@@ -71,6 +71,25 @@ def test_included_source_fits_the_column(chapter, path, name):
     assert not long, f"{chapter} shows {path}:{name} with lines over {WIDTH} columns: {long}"
 
 
+def plain_blocks(chapter: Path) -> list[tuple[int, str]]:
+    """(line number, line) inside the plain fenced blocks (```bash, ```python, ...) of a chapter."""
+    found, fence = [], None
+    for n, line in enumerate(chapter.read_text().splitlines(), 1):
+        if fence is None:
+            fence = re.match(r"```(\S*)", line) and re.match(r"```(\S*)", line).group(1)
+        elif line.strip() == "```":
+            fence = None
+        elif not fence.startswith("{"):  # {code-cell} and other directives are checked apart
+            found.append((n, line))
+    return found
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.name)
+def test_plain_code_blocks_fit_the_column(chapter):
+    long = [f"line {n}: {len(l)}" for n, l in plain_blocks(chapter) if len(l) > WIDTH]
+    assert not long, f"{chapter.name}: code blocks with lines over {WIDTH} columns: {long}"
+
+
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.name)
 def test_visible_code_cells_fit_the_column(chapter):
     long = [f"line {start + k}: {len(l)}" for start, cell in visible_cells(chapter)
