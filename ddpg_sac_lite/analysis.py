@@ -218,13 +218,15 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
 
     if {"ddpg", "twin-ddpg", "sac"} <= have:
         order = sorted(have, key=lambda a: -test[a].mean())
-        pairs = [("sac", "twin-ddpg"), ("twin-ddpg", "ddpg")]
-        steps = {f"{a} below {b}": _above(test[a], test[b]) for a, b in pairs}
-        outcome = {True: "separated", False: "reversed", None: "cannot tell"}
-        each = "; ".join(f"{a} above {b}: {outcome[_above(test[a], test[b])]}" for a, b in pairs)
+        steps = {(a, b): _above(test[a], test[b]) for a, b in [("sac", "twin-ddpg"), ("twin-ddpg", "ddpg")]}
+        label = {True: "separated", False: "reversed", None: "cannot tell"}
+        each = "; ".join(f"{a} above {b}: {label[holds]}" for (a, b), holds in steps.items())
+
+        def pairs(outcome, word: str) -> str:
+            return ", ".join(f"{a} {word} {b}" for (a, b), holds in steps.items() if holds is outcome)
         add("SAC best, then twin DDPG, then DDPG (test return)",
             " > ".join(f"{a} {test[a].mean():.0f}" for a in order) + f" ({each})", all_of(steps.values()),
-            failing(steps), failing(steps, "cannot separate {}", outcome=None).replace(" below ", " from "))
+            pairs(False, "below"), "cannot separate " + pairs(None, "from"))
     if {"ddpg", "twin-ddpg"} <= have:
         d, t = test["ddpg"], test["twin-ddpg"]
         ratio = t.mean() / d.mean() if d.mean() > 0 else np.nan

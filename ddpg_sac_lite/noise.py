@@ -39,8 +39,8 @@ class OrnsteinUhlenbeckNoise:
         v_{k+1} = (1 - theta dt)^2 v_k + sigma^2 dt from v_0 = 0 sums to
         v_k = v (1 - (1 - theta dt)^{2k}), v the stationary variance.
         """
-        memory = 1.0 - self.theta * self.dt
-        return self.stationary_variance() * (1.0 - memory ** (2 * k))
+        decay = 1.0 - self.theta * self.dt  # x's factor per step
+        return self.stationary_variance() * (1.0 - decay ** (2 * k))
 
     def state_dict(self) -> dict:
         return {"x": self.x.copy(), "rng": self.rng.bit_generator.state}

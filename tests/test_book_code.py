@@ -76,7 +76,8 @@ def plain_blocks(chapter: Path) -> list[tuple[int, str]]:
     found, fence = [], None
     for n, line in enumerate(chapter.read_text().splitlines(), 1):
         if fence is None:
-            fence = re.match(r"```(\S*)", line) and re.match(r"```(\S*)", line).group(1)
+            if opening := re.match(r"```(\S*)", line):
+                fence = opening.group(1)
         elif line.strip() == "```":
             fence = None
         elif not fence.startswith("{"):  # {code-cell} and other directives are checked apart
