@@ -92,7 +92,8 @@ class OffPolicyAgent(torch.nn.Module):
         for target, online in self.target_pairs():  # targets follow, eq. (5)
             soft_update(target, online, self.config.tau)
         return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach(),
-                "q_mean": q.detach().mean(), **{k: v.detach() for k, v in info.items()}}
+                "q_mean": q.detach().mean(),
+                **{k: v.detach() for k, v in info.items()}}
 
     def after_actor_step(self, info: dict) -> None:
         """Hook for SAC's temperature step."""

@@ -1,7 +1,7 @@
 """The paper's equations as small pure functions on tensors, one per equation.
 
-Shapes: a batch of N transitions gives vectors of shape (N,); the estimates of n critics
-come stacked as (n, N).
+Shapes: a batch of N transitions gives vectors of shape (N,); the estimates of n
+critics come stacked as (n, N).
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ def td_target(reward: torch.Tensor, terminated: torch.Tensor, next_value: torch.
 
 
 def bellman_loss(q: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-    """Eq. (2): (1/N) sum_t [y_t - Q_theta_i(s_t, a_t)]^2, summed over the critics i."""
+    """Eq. (2): (1/N) sum_t [y_t - Q_theta_i(s_t, a_t)]^2, summed over critics i."""
     return (q - y).pow(2).mean(dim=-1).sum()
 
 
@@ -43,7 +43,8 @@ def soft_value(min_next_q: torch.Tensor, next_log_prob: torch.Tensor,
     return min_next_q - alpha * next_log_prob
 
 
-def sac_policy_loss(log_prob: torch.Tensor, min_q: torch.Tensor, alpha) -> torch.Tensor:
+def sac_policy_loss(log_prob: torch.Tensor, min_q: torch.Tensor,
+                    alpha) -> torch.Tensor:
     """(1/N) sum_t [alpha log pi(f(eps; s)|s) - min_i Q_theta_i(s, f(eps; s))]:
     eq. (13)."""
     return (alpha * log_prob - min_q).mean()
@@ -51,7 +52,7 @@ def sac_policy_loss(log_prob: torch.Tensor, min_q: torch.Tensor, alpha) -> torch
 
 def temperature_loss(log_alpha: torch.Tensor, log_prob: torch.Tensor,
                      target_entropy: float) -> torch.Tensor:
-    """J(alpha) = E[-alpha (log pi(a|s) + H_target)] (Haarnoja et al. 2018b, eq. 18)."""
+    """J(alpha) = E[-alpha (log pi(a|s) + H_target)], Haarnoja et al. 2018b, eq. 18."""
     return -(log_alpha.exp() * (log_prob.detach() + target_entropy)).mean()
 
 
@@ -74,9 +75,11 @@ def gaussian_log_prob(eps: torch.Tensor, log_std: torch.Tensor) -> torch.Tensor:
 
 
 def tanh_log_det_jacobian(u: torch.Tensor) -> torch.Tensor:
-    """sum_i log(1 - tanh(u_i)^2) in the numerically stable form of eq. (17), corrected:
+    """sum_i log(1 - tanh(u_i)^2) in the numerically stable form of eq. (17),
+    corrected:
 
-    log(1 - tanh^2 u) = 2 (log 2 - u - softplus(-2u)) = 2 (log 2 + u - log(1 + e^{2u})).
+    log(1 - tanh^2 u) = 2 (log 2 - u - softplus(-2u))
+                      = 2 (log 2 + u - log(1 + e^{2u})).
     The paper prints "+ log(1 + e^{2u})"; the sign of that term must be minus.
     """
     return (2.0 * (LOG_2 - u - F.softplus(-2.0 * u))).sum(dim=-1)

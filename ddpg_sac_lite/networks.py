@@ -19,8 +19,8 @@ def mlp(sizes: list[int], out_activation: nn.Module | None = None) -> nn.Sequent
     """Linear layers with ReLU between them.
 
     The ReLUs work in place: a linear layer's backward needs its input, not its output,
-    so overwriting the output costs autograd nothing and saves writing each activation a
-    second time.
+    so overwriting the output costs autograd nothing and saves writing each activation
+    a second time.
     """
     layers: list[nn.Module] = []
     for i in range(len(sizes) - 1):
@@ -71,11 +71,11 @@ class SquashedGaussianActor(nn.Module):
         """
         mean, log_std = self.distribution_params(obs)
         eps = torch.randn_like(mean)
-        u = mean + log_std.exp() * eps                                        # eq. (15)
+        u = mean + log_std.exp() * eps                                       # eq. (15)
         if not with_log_prob:
             return torch.tanh(u), None
         log_prob = gaussian_log_prob(eps, log_std) - tanh_log_det_jacobian(u)  # (17)
-        return torch.tanh(u), log_prob                                        # eq. (16)
+        return torch.tanh(u), log_prob                                       # eq. (16)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """The test-time action: the squashed mean."""
@@ -115,8 +115,8 @@ class CriticEnsemble(nn.Module):
         x = torch.cat([obs, act], dim=-1).expand(len(w_out), -1, -1)
         for w, b in hidden:
             x = torch.baddbmm(b, x, w).relu_()  # in place, as in mlp()
-        # the value itself stays fp32 under bf16 autocast, which would round a Q between
-        # 256 and 512 to an even number
+        # the value itself stays fp32 under bf16 autocast, which would round a Q
+        # between 256 and 512 to an even number
         with torch.autocast(x.device.type, enabled=False):
             return torch.baddbmm(b_out, x.float(), w_out).squeeze(-1)
 

@@ -298,7 +298,8 @@ class Trainer:
             action = self.action_rng.uniform(-1.0, 1.0, self.agent.act_dim)
         else:
             with torch.inference_mode():  # no autograd bookkeeping for acting
-                obs = torch.as_tensor(self.obs, dtype=torch.float32, device=self.device)
+                obs = torch.as_tensor(self.obs, dtype=torch.float32,
+                                      device=self.device)
                 action = self.agent.explore(obs).cpu().numpy()
         next_obs, reward, terminated, truncated, _ = self.env.step(
             self.scaler.to_env(action))

@@ -2,7 +2,8 @@
 
 The chapters show package source through `literalinclude` with `:pyobject:` and run
 visible code cells, and the book renders the notebooks; the column of the HTML theme shows
-about 88 characters before a line scrolls sideways. Hidden cells (remove-cell,
+87 characters before a line scrolls sideways (measured in Chromium with a 1400-pixel
+window: an 88-character line overflows by a few pixels). Hidden cells (remove-cell,
 remove-input) are not checked.
 """
 from __future__ import annotations
@@ -17,7 +18,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CHAPTERS = sorted((ROOT / "book").glob("*.md"))
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
-WIDTH = 88
+WIDTH = 87
 HIDDEN = {"remove-cell", "remove-input"}
 
 
