@@ -34,28 +34,39 @@ def included_objects() -> list[tuple[str, str, str]]:
 
 def object_lines(source: Path, dotted: str) -> list[str]:
     """The lines of a class or function, decorators included, found as Sphinx finds it."""
-    body, node = ast.parse(source.read_text()).body, None
+    text = source.read_text()
+    body, node = ast.parse(text).body, None
     for part in dotted.split("."):
         node = next(n for n in body if getattr(n, "name", None) == part)
         body = getattr(node, "body", [])
     first = min([node.lineno, *(d.lineno for d in getattr(node, "decorator_list", []))])
-    return source.read_text().splitlines()[first - 1:node.end_lineno]
+    return text.splitlines()[first - 1:node.end_lineno]
+
+
+def fenced_blocks(chapter: Path) -> list[tuple[str, int, list[str]]]:
+    """(info string, line number of the first line, lines) of every fenced block of a
+    chapter: ```{code-cell}, ```{literalinclude}, ```bash, ..."""
+    blocks, info = [], None
+    for n, line in enumerate(chapter.read_text().splitlines(), 1):
+        if info is None:
+            if opening := re.match(r"```(\S*)", line):
+                info, start, body = opening.group(1), n + 1, []
+        elif line.strip() == "```":
+            blocks.append((info, start, body))
+            info = None
+        else:
+            body.append(line)
+    return blocks
 
 
 def visible_cells(chapter: Path) -> list[tuple[int, list[str]]]:
     """(first line number, lines) of the code cells whose input the book shows."""
-    cells, lines, i = [], chapter.read_text().splitlines(), 0
-    while i < len(lines):
-        if lines[i].startswith("```{code-cell}"):
-            start, i = i + 1, i + 1
-            while not lines[i].startswith("```"):
-                i += 1
-            source = lines[start:i]
-            options = [l for l in source if l.startswith(":")]
-            tags = set(re.findall(r"[\w-]+", " ".join(l for l in options if "tags" in l)))
-            if not tags & HIDDEN:
-                cells.append((start + 1, source))
-        i += 1
+    cells = []
+    for info, start, lines in fenced_blocks(chapter):
+        options = [l for l in lines if l.startswith(":")]
+        tags = set(re.findall(r"[\w-]+", " ".join(l for l in options if "tags" in l)))
+        if info == "{code-cell}" and not tags & HIDDEN:
+            cells.append((start, lines))
     return cells
 
 
@@ -73,17 +84,10 @@ def test_included_source_fits_the_column(chapter, path, name):
 
 
 def plain_blocks(chapter: Path) -> list[tuple[int, str]]:
-    """(line number, line) inside the plain fenced blocks (```bash, ```python, ...) of a chapter."""
-    found, fence = [], None
-    for n, line in enumerate(chapter.read_text().splitlines(), 1):
-        if fence is None:
-            if opening := re.match(r"```(\S*)", line):
-                fence = opening.group(1)
-        elif line.strip() == "```":
-            fence = None
-        elif not fence.startswith("{"):  # {code-cell} and other directives are checked apart
-            found.append((n, line))
-    return found
+    """(line number, line) inside the plain fenced blocks (```bash, ```python, ...) of a chapter;
+    {code-cell} and the other directives are checked apart."""
+    return [(start + k, line) for info, start, lines in fenced_blocks(chapter)
+            if not info.startswith("{") for k, line in enumerate(lines)]
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.name)
