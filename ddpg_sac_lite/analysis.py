@@ -73,6 +73,21 @@ def sets_by(pattern: str | Path, field: str) -> dict:
     return found
 
 
+def provenance(root: str | Path) -> pd.DataFrame:
+    """Per run under root, from its segments.jsonl: the step of its first recorded segment (a run started before
+    segments were recorded has none for step 0), its number of segments, and every commit it ran at (in order;
+    "-dirty": with uncommitted changes)."""
+    import json
+    rows = []
+    for f in sorted(Path(root).glob("*/seed*/segments.jsonl")):
+        segments = [json.loads(line) for line in f.read_text().splitlines()]
+        commits = list(dict.fromkeys(s["git_commit"] for s in segments))
+        rows.append({"algo": f.parent.parent.name, "seed": f.parent.name.removeprefix("seed"),
+                     "first recorded step": segments[0]["from_step"], "segments": len(segments),
+                     "commits": ", ".join(c[:7] + ("-dirty" if c.endswith("-dirty") else "") for c in commits)})
+    return pd.DataFrame(rows)
+
+
 def common_step(groups: dict[str, list[pd.DataFrame]]) -> int:
     """The last step that every run of every algorithm has reached: comparisons are made there."""
     return int(min(h["step"].max() for hs in groups.values() for h in hs))

@@ -19,7 +19,7 @@ def selection_bias(n_actions: int, noise_std: float = 1.0, trials: int = 100_000
     E[min(Q1, Q2) at argmax_k Q1_k]: the clipped estimate of Q1's choice (TD3's actor,
     actor_q="q1");
     E[max_k min(Q1_k, Q2_k)]: the clipped estimate of the choice that maximizes it
-    (the paper's twin DDPG, whose actor climbs the minimum: actor_q="min").
+    (the paper's twin DDPG as its code trains the actor: actor_q="min").
     """
     rng = np.random.default_rng(seed)
     # each row is one trial: the two critics' estimates of the K actions

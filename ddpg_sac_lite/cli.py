@@ -142,11 +142,14 @@ def run_status(run_dir: Path, total_steps: int) -> dict:
     progress = pd.read_csv(run_dir / "progress.csv")
     step = int(progress["step"].iloc[-1]) if len(progress) else 0
     finished = step >= total_steps
+    # progress without checkpoint.pt (checkpoints are not committed): nothing to continue from
+    resumable = finished or not step or (run_dir / "checkpoint.pt").exists()
     seconds_per_step = progress["wall_time_s"].iloc[-1] / step if step else 0.0
-    return {"state": "finished" if finished else "partial", "step": step,
+    return {"state": "finished" if finished else "partial" if resumable else "stopped", "step": step,
             "test_return": float(progress["test_return"].iloc[-1]) if len(progress) else float("nan"),
             "seconds_per_step": seconds_per_step,
-            "eta_h": 0.0 if finished else ((total_steps - step) * seconds_per_step / 3600 if step else float("nan"))}
+            "eta_h": 0.0 if finished else ((total_steps - step) * seconds_per_step / 3600 if step and resumable
+                                           else float("nan"))}
 
 
 def print_status(runs: list[tuple[str, int, Path]], total_steps: int) -> list[dict]:
@@ -156,6 +159,8 @@ def print_status(runs: list[tuple[str, int, Path]], total_steps: int) -> list[di
         s = run_status(d, total_steps)
         rows.append({"algo": algo, "seed": seed, **s})
         print(f"{algo:10} {seed:>4} {s['state']:9} {s['step']:>9} {s['test_return']:>11.1f} {s['eta_h']:>6.1f}")
+    if any(r["state"] == "stopped" for r in rows):
+        print("stopped: progress but no checkpoint.pt to resume from (checkpoints are not committed to git)")
     return rows
 
 
@@ -169,6 +174,10 @@ def cmd_reproduce(args) -> int:
     rows = print_status(runs, args.steps)
     if args.status:
         return 0
+    stopped = [f"{a} seed {s}" for (a, s, _), r in zip(runs, rows) if r["state"] == "stopped"]
+    if stopped:
+        raise CheckpointError(f"{out}: {', '.join(stopped)} cannot continue, having no checkpoint.pt; train into a "
+                              "new --out (or move those run directories away to retrain them from step 0)")
     end = min(args.steps, args.pause_at or args.steps)
     rounds = list(range(args.every, end, args.every)) + [end] if args.every else [end]
     failures = 0

@@ -78,7 +78,7 @@ class SquashedGaussianActor(nn.Module):
         return torch.tanh(u), log_prob                                       # eq. (16)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        """The test-time action: the squashed mean."""
+        """The test-time action: tanh(mu(s)), the Gaussian mean through tanh."""
         return torch.tanh(self.distribution_params(obs)[0])
 
 

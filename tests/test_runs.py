@@ -161,6 +161,26 @@ def test_reproduce_is_idempotent(tmp_path, capsys):
     assert {p: p.read_bytes() for p in tmp_path.rglob("progress.csv")} == before
 
 
+def test_reproduce_refuses_runs_without_checkpoint(tmp_path, capsys):
+    """A partial run whose checkpoint.pt is missing (as in a clone: checkpoints are not committed) is reported as
+    stopped, with no ETA, and reproduce refuses to start before touching anything."""
+    common = ["--out", str(tmp_path), "--env", "Pendulum-v1", "--algos", "ddpg", "--seeds", "0", "--steps", "800",
+              "--set", "hidden_sizes=16,16", "--set", "warmup_steps=200", "--set", "eval_every=200",
+              "--set", "eval_episodes=1", "--set", "batch_size=32"]
+    assert main(["reproduce", *common, "--pause-at", "400"]) == 0
+    run = tmp_path / "ddpg" / "seed0"
+    (run / "checkpoint.pt").unlink()
+    before = {p.name: p.read_bytes() for p in run.iterdir()}
+    capsys.readouterr()
+    assert main(["reproduce", *common, "--status"]) == 0
+    status = capsys.readouterr().out
+    assert " stopped " in status and "nan" in status.splitlines()[1] and "no checkpoint.pt" in status
+    assert main(["reproduce", *common]) == 2
+    err = capsys.readouterr().err
+    assert "ddpg seed 0 cannot continue" in err and "new --out" in err
+    assert {p.name: p.read_bytes() for p in run.iterdir()} == before
+
+
 def test_reproduce_in_rounds_advances_all_runs_together(tmp_path, capsys):
     """--every: every run reaches each round's step before any goes further; the result is an uninterrupted run's."""
     common = ["--env", "Pendulum-v1", "--algos", "sac", "ddpg", "--seeds", "0", "--steps", "1200", "--jobs", "1",
