@@ -8,7 +8,7 @@ both have (0-2; the bf16 set has more):
     python benchmarks/bf16_walker2d.py     # writes benchmarks/bf16_walker2d.csv and benchmarks/bf16_walker2d.png
 
 Compared at the last step every run of both sets has reached: the final test return (mean of the last 5
-evaluations per seed) and a bootstrap interval of the bf16 - fp32 difference of the seed means. Speed is not
+evaluations per seed) and Welch's 95% t interval of the bf16 - fp32 difference of the seed means. Speed is not
 compared here: the two sets ran at different times, beside different loads; benchmarks/throughput.py measures it.
 """
 from pathlib import Path

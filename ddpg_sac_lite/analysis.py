@@ -1,4 +1,4 @@
-"""Reading committed runs: per-algorithm summaries with bootstrap intervals, and the paper's claims as tests."""
+"""Reading committed runs: per-algorithm summaries with t intervals over seeds, and the paper's claims as tests."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .plotting import aligned, bootstrap_ci, group_runs
+from .plotting import aligned, group_runs
+from .stats import difference_ci, mean_ci, ratio_ci
 
 ORDER = ["ddpg", "twin-ddpg", "sac"]
 
@@ -108,23 +109,10 @@ def summary(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> 
         best = np.array([h.loc[h["step"] <= until, "test_return"].max() for h in histories])
         row = {"algo": algo, "seeds": len(histories), "step": until}
         for name, values in [("final_test", test[algo]), ("best_test", best), ("final_train", train[algo])]:
-            mean, lo, hi = bootstrap_ci(values[:, None])
+            mean, lo, hi = mean_ci(values[:, None])
             row.update({name: float(mean[0]), f"{name}_lo": float(lo[0]), f"{name}_hi": float(hi[0])})
         rows.append(row)
     return pd.DataFrame(rows).set_index("algo")
-
-
-def resampled_means(a: np.ndarray, b: np.ndarray, n_boot: int = 10_000, seed: int = 0) -> list[np.ndarray]:
-    """n_boot bootstrap means of each set, resampling the seeds of each set apart (a first, then b)."""
-    rng = np.random.default_rng(seed)
-    return [x[rng.integers(0, len(x), (n_boot, len(x)))].mean(axis=1) for x in (a, b)]
-
-
-def difference_ci(a: np.ndarray, b: np.ndarray, n_boot: int = 10_000, seed: int = 0) -> tuple[float, float, float]:
-    """mean(b) - mean(a) and its 95% percentile bootstrap interval, resampling the seeds of each set apart."""
-    resampled = resampled_means(a, b, n_boot, seed)
-    lo, hi = np.percentile(resampled[1] - resampled[0], [2.5, 97.5])
-    return float(b.mean() - a.mean()), float(lo), float(hi)
 
 
 def compare(base: dict[str, list[pd.DataFrame]], other: dict[str, list[pd.DataFrame]],
@@ -213,9 +201,10 @@ def all_of(checks) -> bool | None:
 def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
     """The paper's claims, each with the numbers that test it and a verdict from our data.
 
-    A verdict is "supported" or "not supported" only where a 95% bootstrap interval over seeds (of a difference,
-    a ratio or a slope) settles the question; where it does not, it is "inconclusive", with what these seeds
-    cannot tell apart. The ordering claim lists the outcome of each of its two comparisons.
+    A verdict is "supported" or "not supported" only where a 95% interval over seeds (Welch's t interval of a
+    difference or of a mean slope, Fieller's of a ratio: see stats) settles the question; where it does not, it is
+    "inconclusive", with what these seeds cannot tell apart. The ordering claim lists the outcome of each of its
+    two comparisons.
     """
     until = until or common_step(groups)
     test, train = _finals(groups, until), _finals(groups, until, "train_return")
@@ -245,9 +234,7 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
     if {"ddpg", "twin-ddpg"} <= have:
         d, t = test["ddpg"], test["twin-ddpg"]
         ratio = t.mean() / d.mean() if d.mean() > 0 else np.nan
-        boot = resampled_means(d, t)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            lo, hi = np.percentile(np.where(boot[0] > 0, boot[1] / boot[0], np.inf), [2.5, 97.5])
+        _, lo, hi = ratio_ci(d, t)  # Fieller's interval: unbounded where DDPG's mean is not clearly above 0
         about_double = (1.5, 2.5)  # "about doubles": within a quarter of a factor of 2
         holds = (None if np.isnan(ratio) else True if about_double[0] <= lo and hi <= about_double[1]
                  else False if hi < about_double[0] or lo > about_double[1] else None)

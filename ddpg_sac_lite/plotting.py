@@ -1,23 +1,12 @@
-"""Learning curves: the mean over seeds with a 95% bootstrap confidence interval, read from progress files."""
+"""Learning curves: the mean over seeds with its 95% t interval, read from progress files."""
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-
-def bootstrap_ci(samples: np.ndarray, n_boot: int = 2000, level: float = 0.95, seed: int = 0):
-    """Mean over axis 0 and the percentile bootstrap interval of that mean, per column. samples: (seeds, points)."""
-    samples = np.asarray(samples, dtype=float)
-    rng = np.random.default_rng(seed)
-    idx = rng.integers(0, samples.shape[0], size=(n_boot, samples.shape[0]))
-    with warnings.catch_warnings():  # a point no run has logged yet (NaN) stays NaN, silently
-        warnings.simplefilter("ignore", RuntimeWarning)
-        means = np.nanmean(samples[idx], axis=1)
-        lo, hi = np.nanpercentile(means, [100 * (1 - level) / 2, 100 * (1 + level) / 2], axis=0)
-        return np.nanmean(samples, axis=0), lo, hi
+from .stats import mean_ci
 
 
 def aligned(histories: list[pd.DataFrame], column: str) -> tuple[np.ndarray, np.ndarray]:
@@ -39,13 +28,13 @@ def group_runs(run_dirs) -> dict[str, list[pd.DataFrame]]:
 
 
 def plot_curves(ax, groups: dict[str, list[pd.DataFrame]], column: str, ylabel: str | None = None) -> None:
-    """One line per group (e.g. algorithm): mean over its histories and a shaded 95% bootstrap CI."""
+    """One line per group (e.g. algorithm): mean over its histories and its shaded 95% t interval."""
     for label, histories in groups.items():
         histories = [h for h in histories if h[column].notna().any()]
         if not histories:
             continue
         steps, values = aligned(histories, column)
-        mean, lo, hi = bootstrap_ci(values)
+        mean, lo, hi = mean_ci(values)
         line, = ax.plot(steps, mean, label=f"{label} (n={len(histories)})")
         if len(histories) > 1:
             ax.fill_between(steps, lo, hi, color=line.get_color(), alpha=0.25, linewidth=0)

@@ -2,7 +2,7 @@
 import numpy as np
 import pandas as pd
 
-from ddpg_sac_lite import analysis
+from ddpg_sac_lite import analysis, stats
 
 
 def runs(level: float, seeds: int = 3, steps: int = 10, noise: float = 5.0, seed: int = 0) -> list[pd.DataFrame]:
@@ -32,12 +32,49 @@ def test_compare_stops_at_the_step_every_run_reached():
     assert analysis.compare({"ddpg": runs(1.0)}, {"ddpg": runs(1.0, seeds=1)}).empty  # one run: no spread
 
 
-def test_difference_ci_is_centred_on_the_difference_of_means():
+def test_difference_ci_is_welchs_interval():
     x = np.array([1.0, 2.0, 3.0])
-    diff, lo, hi = analysis.difference_ci(x, x + 5.0)
-    assert diff == 5.0 and lo < 5.0 < hi and hi - lo < 4.0
-    diff, lo, hi = analysis.difference_ci(x, x)
+    diff, lo, hi = stats.difference_ci(x, x + 5.0)
+    # equal spreads and sizes: Welch's df is 4, the standard error sqrt(2/3)
+    assert diff == 5.0 and np.isclose(hi - diff, 2.776445 * np.sqrt(2 / 3), rtol=1e-5) and np.isclose(diff - lo, hi - diff)
+    diff, lo, hi = stats.difference_ci(x, x)
     assert diff == 0.0 and lo < 0.0 < hi
+    # one value is a known constant: the one-sample t interval of the other set (df 2)
+    assert np.isclose(stats.difference_ci(np.zeros(1), x)[2], 2.0 + 4.302653 * np.sqrt(1 / 3), rtol=1e-5)
+    assert stats.difference_ci(np.ones(2), np.full(3, 2.0)) == (1.0, 1.0, 1.0)  # no spread: width 0
+    assert np.isnan(stats.difference_ci(np.ones(1), np.ones(1))[1])  # two single values: no interval
+
+
+def test_t_quantile_matches_the_t_table():
+    for df, q in [(1, 12.7062), (2, 4.3027), (3, 3.1824), (4, 2.7764), (10, 2.2281), (1e6, 1.9600)]:
+        assert abs(stats.t_quantile(0.975, df) - q) < 1e-3
+    assert abs(stats.t_quantile(0.995, 3) - 5.8409) < 1e-3
+
+
+def test_intervals_cover_95_percent_where_a_percentile_bootstrap_covers_less():
+    """Normal seeds, 4 per set: the t, Welch and Fieller intervals hold the true value about 95% of the time."""
+    rng = np.random.default_rng(0)
+    trials, covered = 1000, {"mean": 0, "difference": 0, "ratio": 0, "bootstrap": 0}
+    for _ in range(trials):
+        a, b = rng.normal(1000, 300, 4), rng.normal(3000, 900, 4)
+        _, lo, hi = stats.mean_ci(a[:, None])
+        covered["mean"] += lo[0] <= 1000 <= hi[0]
+        covered["difference"] += stats.difference_ci(a, b)[1] <= 2000 <= stats.difference_ci(a, b)[2]
+        covered["ratio"] += stats.ratio_ci(a, b)[1] <= 3 <= stats.ratio_ci(a, b)[2]
+        boot = np.percentile(a[rng.integers(0, 4, (1000, 4))].mean(axis=1), [2.5, 97.5])
+        covered["bootstrap"] += boot[0] <= 1000 <= boot[1]
+    rate = {k: v / trials for k, v in covered.items()}
+    # 3 standard errors of a 95% rate over 1000 trials: 0.021
+    assert all(abs(rate[k] - 0.95) < 0.021 for k in ["mean", "difference", "ratio"]), rate
+    assert rate["bootstrap"] < 0.85, rate
+
+
+def test_ratio_ci_is_unbounded_when_the_denominator_may_be_zero():
+    ratio, lo, hi = stats.ratio_ci(np.array([-40.0, 10.0, 60.0]), np.array([900.0, 1000.0, 1100.0]))
+    assert np.isclose(ratio, 100.0) and (lo, hi) == (-np.inf, np.inf)
+    assert np.isnan(stats.ratio_ci(np.array([-5.0, -1.0]), np.array([1.0, 2.0]))[0])
+    ratio, lo, hi = stats.ratio_ci(np.array([99.0, 100.0, 101.0]), np.array([198.0, 200.0, 202.0]))
+    assert ratio == 2.0 and 1.9 < lo < 2.0 < hi < 2.1
 
 
 def test_sets_by_finds_result_sets_by_their_config(tmp_path):

@@ -1,0 +1,26 @@
+"""The result tables copied into README.md and benchmarks/RESULTS.md agree with the CSVs their scripts wrote."""
+import re
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_readme_performance_table_is_throughput_csv():
+    bench = pd.read_csv(ROOT / "benchmarks" / "throughput.csv")
+    rows = re.findall(r"^\| (\d) \| ([a-z0-9-]+) \| (fp32|bf16) \| (\d+) \| (\d+) \| ([0-9.]+)x \|$",
+                      (ROOT / "README.md").read_text(), flags=re.M)
+    assert len(rows) == len(bench), "README's table and benchmarks/throughput.csv have different rows"
+    for (threads, algo, precision, ours, sb3, ratio), (_, row) in zip(rows, bench.iterrows()):
+        assert (int(threads), algo, precision) == (row["threads"], row["algo"], row["precision"])
+        assert (int(ours), int(sb3), float(ratio)) == (round(row["ours"]), round(row["sb3"]), round(row["ratio"], 2))
+
+
+def test_results_bf16_walker2d_table_is_its_csv():
+    table = pd.read_csv(ROOT / "benchmarks" / "bf16_walker2d.csv")
+    text = (ROOT / "benchmarks" / "RESULTS.md").read_text()
+    for _, row in table.iterrows():
+        numbers = [row[c] for c in ["fp32_final_test", "bf16_final_test", "bf16_minus_fp32", "diff_lo", "diff_hi"]]
+        line = rf"{row['algo']} +{row['step']} +{row['seeds']} +" + " +".join(f"{x:.1f}" for x in numbers)
+        assert re.search(line, text), f"RESULTS.md lacks the bf16_walker2d.csv row: {line}"
