@@ -231,6 +231,14 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
         add("SAC best, then twin DDPG, then DDPG (test return)",
             " > ".join(f"{a} {test[a].mean():.0f}" for a in order) + f" ({each})", all_of(steps.values()),
             pairs(False, "below"), "cannot separate " + pairs(None, "from"))
+        by_kind = {"training": train, "test": test}
+        worst = {f"{a} at {kind} time": _above(finals[a], finals["ddpg"])
+                 for kind, finals in by_kind.items() for a in ("twin-ddpg", "sac")}
+        add("vanilla DDPG is the worst of the three, at training and at test time",
+            "; ".join(f"{kind}: " + ", ".join(f"{a} {finals[a].mean():.0f}" for a in ORDER)
+                      for kind, finals in by_kind.items()),
+            all_of(worst.values()), failing(worst, "DDPG above {}"),
+            failing(worst, "cannot separate DDPG from {}", outcome=None))
     if {"ddpg", "twin-ddpg"} <= have:
         d, t = test["ddpg"], test["twin-ddpg"]
         ratio = t.mean() / d.mean() if d.mean() > 0 else np.nan

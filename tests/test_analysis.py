@@ -98,11 +98,14 @@ def test_claims_are_supported_where_the_data_say_so_and_inconclusive_where_seeds
              "sac": runs(3000.0, steps=100, seed=2)}
     v = verdicts(clear)
     assert v["SAC best, then"] == "supported"
+    assert v["vanilla DDPG is"] == "supported"
     assert v["the double-Q trick"] == "supported"  # 2000 / 1000, tight intervals
     assert v["test return above"] == "supported"  # runs() puts training 10 below test
     assert v["DDPG's actor loss"] == "supported"  # runs(): the actor loss falls, the return is flat
     reversed_ = {"ddpg": runs(3000.0), "twin-ddpg": runs(2000.0, seed=1), "sac": runs(1000.0, seed=2)}
     assert verdicts(reversed_)["SAC best, then"] == "not supported: sac below twin-ddpg, twin-ddpg below ddpg"
+    assert verdicts(reversed_)["vanilla DDPG is"] == ("not supported: DDPG above twin-ddpg at training time, "
+                                                      "sac at training time, twin-ddpg at test time, sac at test time")
     assert verdicts(reversed_)["the double-Q trick"] == "not supported: its interval lies below 1.5-2.5"  # 2/3
     rising = {"ddpg": [h.assign(test_return=h["step"] / 10.0) for h in runs(1000.0)]}
     assert verdicts(rising)["DDPG's actor loss"] == "not supported: the return still climbs"

@@ -1,0 +1,77 @@
+"""Does torch.compile make the update faster on this CPU? Eager against compiled, side by side in one process.
+
+For each algorithm (Walker2d-v4, batch 256, the paper's network sizes, fp32, one thread), three agents built
+alike from one seed: eager; each network compiled (`torch.compile(module)` for the actor, the critics and their
+targets); and the whole `agent.update` compiled. Their updates/s are timed alternately over several
+repetitions, after a warm-up that includes the compilation, whose time is printed apart.
+
+    python benchmarks/compile_check.py [--algos sac] [--reps 5] [--updates 200] [--out benchmarks/compile_check.csv]
+
+The package does not use torch.compile; this script is the measurement behind that choice.
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+import warnings
+from pathlib import Path
+
+import pandas as pd
+import torch
+
+from throughput import FILL, VARIANTS, ours, timed, walker_transitions
+from ddpg_sac_lite.train import git_commit, machine_info
+
+
+def compile_networks(agent) -> None:
+    for name in ["actor", "critic", "critic_target", "actor_target"]:
+        if hasattr(agent, name):
+            setattr(agent, name, torch.compile(getattr(agent, name)))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--algos", nargs="+", default=["sac", "ddpg"], choices=list(VARIANTS))
+    p.add_argument("--reps", type=int, default=5)
+    p.add_argument("--updates", type=int, default=200)
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--out", default=str(Path(__file__).with_suffix(".csv")))
+    args = p.parse_args()
+    warnings.filterwarnings("ignore")
+    torch.set_num_threads(args.threads)
+    info = machine_info()
+    print(f"machine: {info['cpu']}, {info['cpu_count']} cores, torch {info['torch']}, {args.threads} thread(s)")
+    data = walker_transitions(FILL)
+    rows = []
+    for algo in args.algos:
+        runs, compile_s = {}, {}
+        for variant in ["eager", "compiled networks", "compiled update"]:
+            run, agent, _ = ours(algo, data, "fp32")
+            if variant == "compiled networks":
+                compile_networks(agent)
+            elif variant == "compiled update":
+                agent.update = torch.compile(agent.update)
+            start = time.perf_counter()
+            run(3)  # the first calls compile
+            compile_s[variant] = time.perf_counter() - start
+            runs[variant] = run
+        rates = {k: [] for k in runs}
+        for _ in range(args.reps):  # alternate, so that drifts of the machine hit all alike
+            for k, run in runs.items():
+                rates[k].append(timed(run, args.updates))
+        eager = statistics.median(rates["eager"])
+        for k, v in rates.items():
+            med = statistics.median(v)
+            rows.append({"algo": algo, "variant": k, "updates_per_s": med, "vs_eager": med / eager,
+                         "first_3_updates_s": compile_s[k], "threads": args.threads})
+            print(f"  {algo:12s} {k:18s} {med:6.1f} upd/s  ({med / eager:.2f}x eager; first 3 updates, "
+                  f"with compilation: {compile_s[k]:.0f} s)")
+    table = pd.DataFrame(rows).assign(cpu=info["cpu"], cores=info["cpu_count"], torch=info["torch"],
+                                      commit=git_commit(), date=time.strftime("%Y-%m-%d"))
+    table.to_csv(args.out, index=False)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
