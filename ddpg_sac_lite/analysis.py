@@ -81,8 +81,11 @@ def provenance(root: str | Path) -> pd.DataFrame:
     import json
     rows = []
     for f in sorted(Path(root).glob("*/seed*/segments.jsonl")):
-        segments = [json.loads(line) for line in f.read_text().splitlines()]
-        commits = list(dict.fromkeys(s["git_commit"] for s in segments))
+        segments = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
+        if not segments:
+            continue
+        # a run started outside a git checkout records no commit
+        commits = list(dict.fromkeys(s.get("git_commit") or "unknown" for s in segments))
         rows.append({"algo": f.parent.parent.name, "seed": f.parent.name.removeprefix("seed"),
                      "first recorded step": segments[0]["from_step"], "segments": len(segments),
                      "commits": ", ".join(c[:7] + ("-dirty" if c.endswith("-dirty") else "") for c in commits)})
@@ -186,10 +189,20 @@ def _finals(groups, until: int, column: str = "test_return") -> dict[str, np.nda
     return {a: np.array([window_mean(h, column, until) for h in hs]) for a, hs in groups.items()}
 
 
-def _above(a: np.ndarray, b: np.ndarray) -> bool | None:
-    """True if mean(a) > mean(b) with a 95% interval of the difference above 0, False if below 0, None if it holds 0."""
-    _, lo, hi = difference_ci(b, a)
+def _sign(interval: tuple[float, float, float]) -> bool | None:
+    _, lo, hi = interval
     return True if lo > 0 else False if hi < 0 else None
+
+
+def _above(a: np.ndarray, b: np.ndarray) -> bool | None:
+    """True if mean(a) > mean(b) with a 95% interval of the difference above 0, False if below 0, None if it holds 0
+    or if either set is a single seed, whose spread is unknown."""
+    return None if min(len(a), len(b)) < 2 else _sign(difference_ci(b, a))
+
+
+def _above_value(a: np.ndarray, value: float) -> bool | None:
+    """As _above, against a fixed value (a threshold): the one-sample t interval of mean(a) - value."""
+    return None if len(a) < 2 else _sign(difference_ci(np.array([value]), a))
 
 
 def all_of(checks) -> bool | None:
@@ -242,17 +255,20 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
     if {"ddpg", "twin-ddpg"} <= have:
         d, t = test["ddpg"], test["twin-ddpg"]
         ratio = t.mean() / d.mean() if d.mean() > 0 else np.nan
-        _, lo, hi = ratio_ci(d, t)  # Fieller's interval: unbounded where DDPG's mean is not clearly above 0
+        one_seed = min(len(d), len(t)) < 2
+        # Fieller's interval: unbounded where DDPG's mean is not clearly above 0
+        _, lo, hi = (ratio, np.nan, np.nan) if one_seed else ratio_ci(d, t)
         about_double = (1.5, 2.5)  # "about doubles": within a quarter of a factor of 2
-        holds = (None if np.isnan(ratio) else True if about_double[0] <= lo and hi <= about_double[1]
+        holds = (None if np.isnan(ratio) or one_seed else True if about_double[0] <= lo and hi <= about_double[1]
                  else False if hi < about_double[0] or lo > about_double[1] else None)
         add("the double-Q trick about doubles DDPG's return",
             f"twin / DDPG = {ratio:.2f} [{lo:.2f}, {hi:.2f}]" if not np.isnan(ratio) else "DDPG's return is not positive",
             holds, f"its interval lies {'above' if lo > about_double[1] else 'below'} {about_double[0]}-{about_double[1]}",
             "the ratio is undefined, DDPG's return not being positive" if np.isnan(ratio)
+            else "a single seed has no spread to judge by" if one_seed
             else f"its interval reaches both inside and outside {about_double[0]}-{about_double[1]}")
     gaps = {a: test[a] - train[a] for a in groups}  # paired by seed
-    signs = {a: _above(g, np.zeros(1)) for a, g in gaps.items()}
+    signs = {a: _above_value(g, 0.0) for a, g in gaps.items()}
     add("test return above training return for every algorithm",
         ", ".join(f"{a} {g.mean():+.0f}" for a, g in gaps.items()), all_of(signs.values()),
         failing(signs, "test below training return for {}"),
@@ -266,11 +282,12 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
         # one slope per seed, so that each half of the claim is judged by an interval over seeds
         la = np.array([trend([h], "actor_loss", until) for h in groups["ddpg"]])
         ra = np.array([trend([h], "test_return", until) for h in groups["ddpg"]])
-        stalled_below = np.array([0.1 * test["ddpg"].mean()])  # "stalls": under 10% of the return per 100k steps
-        stall = {"the actor loss does not fall": None if np.isnan(la).any() else _above(np.zeros(1), la),
-                 "the return still climbs": None if np.isnan(ra).any() else _above(stalled_below, ra)}
+        stalled_below = 0.1 * test["ddpg"].mean()  # "stalls": under 10% of the return per 100k steps
+        # a slope below a value is minus the slope above minus the value
+        stall = {"the actor loss does not fall": None if np.isnan(la).any() else _above_value(-la, 0.0),
+                 "the return still climbs": None if np.isnan(ra).any() else _above_value(-ra, -stalled_below)}
         add("DDPG's actor loss keeps falling while its return stalls",
             f"second-half slopes per 100k steps, mean over seeds: actor loss {la.mean():+.1f}, "
-            f"test return {ra.mean():+.0f} (a stall: below {stalled_below[0]:+.0f})",
+            f"test return {ra.mean():+.0f} (a stall: below {stalled_below:+.0f})",
             all_of(stall.values()), failing(stall), failing(stall, "cannot tell whether {}", outcome=None))
     return pd.DataFrame(out)

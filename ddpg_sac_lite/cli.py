@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 import time
@@ -9,7 +10,7 @@ from pathlib import Path
 
 from .config import ALGOS, PRESETS, ConfigError, make_config, parse_overrides
 from .envs import EnvError
-from .train import CheckpointError, TrainingDiverged
+from .train import CheckpointError, TrainingDiverged, checkpoint_lost
 
 
 def _train_args(p: argparse.ArgumentParser) -> None:
@@ -143,8 +144,9 @@ def run_status(run_dir: Path, total_steps: int) -> dict:
     progress = pd.read_csv(run_dir / "progress.csv")
     step = int(progress["step"].iloc[-1]) if len(progress) else 0
     finished = step >= total_steps
-    # progress without checkpoint.pt (checkpoints are not committed): nothing to continue from
-    resumable = finished or not step or (run_dir / "checkpoint.pt").exists()
+    # progress past the first checkpoint without checkpoint.pt (checkpoints are not committed): train's rule
+    checkpoint_every = json.loads((run_dir / "config.json").read_text())["config"]["checkpoint_every"]
+    resumable = finished or not checkpoint_lost(run_dir, checkpoint_every)
     seconds_per_step = progress["wall_time_s"].iloc[-1] / step if step else 0.0
     return {"state": "finished" if finished else "partial" if resumable else "stopped", "step": step,
             "test_return": float(progress["test_return"].iloc[-1]) if len(progress) else float("nan"),

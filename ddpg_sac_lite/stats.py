@@ -19,22 +19,23 @@ NO_INTERVAL = (float("nan"), float("nan"))
 
 @functools.lru_cache(maxsize=1024)
 def t_quantile(p: float, df: float) -> float:
-    """The p-quantile (p > 0.5) of Student's t with df degrees of freedom; df may be
-    fractional, as Welch's is.
+    """The p-quantile (p > 0.5) of Student's t with df >= 1 degrees of freedom; df may
+    be fractional, as Welch's is.
 
     The CDF is 1/2 plus the integral of the density from 0 (Simpson's rule), inverted
-    by bisection.
+    by bisection. Substituting x = sqrt(df) tan(theta) turns the density's long tail
+    into the smooth c cos(theta)^(df - 1) on a finite interval.
     """
-    if not (0.5 < p < 1 and df > 0):
-        raise ValueError(f"t_quantile(p={p}, df={df}): needs 0.5 < p < 1 and df > 0")
-    log_norm = (math.lgamma((df + 1) / 2) - math.lgamma(df / 2)
-                - 0.5 * math.log(df * math.pi))
+    if not (0.5 < p < 1 and df >= 1):
+        raise ValueError(f"t_quantile(p={p}, df={df}): needs 0.5 < p < 1 and df >= 1")
+    df = min(df, 1e7)  # t is then the normal to 7 digits; lgamma's difference stays exact
+    log_c = math.lgamma((df + 1) / 2) - math.lgamma(df / 2) - 0.5 * math.log(math.pi)
 
     def cdf(t: float) -> float:
-        x = np.linspace(0.0, t, 2001)
-        f = np.exp(log_norm - (df + 1) / 2 * np.log1p(x ** 2 / df))
+        theta = np.linspace(0.0, math.atan(t / math.sqrt(df)), 2001)
+        f = np.exp(log_c + (df - 1) * np.log(np.cos(theta)))
         simpson = f[0] + 4 * f[1:-1:2].sum() + 2 * f[2:-1:2].sum() + f[-1]
-        return 0.5 + (x[1] - x[0]) / 3 * simpson
+        return 0.5 + (theta[1] - theta[0]) / 3 * simpson
 
     lo, hi = 0.0, 1.0
     while cdf(hi) < p:
@@ -89,6 +90,8 @@ def difference_ci(a, b, level: float = 0.95) -> tuple[float, float, float]:
     """
     (ma, va, na), (mb, vb, nb) = _mean_and_its_variance(a), _mean_and_its_variance(b)
     diff = mb - ma
+    if not math.isfinite(va + vb + diff):  # a NaN or infinite result among the seeds
+        return (diff, *NO_INTERVAL)
     if va + vb == 0:
         return (diff, diff, diff) if max(na, nb) > 1 else (diff, *NO_INTERVAL)
     q = t_quantile((1 + level) / 2, _welch_df([(va, na), (vb, nb)]))
@@ -105,12 +108,15 @@ def ratio_ci(a, b, level: float = 0.95) -> tuple[float, float, float]:
     NaN if mean(a) <= 0; single values and no spread as in difference_ci.
     """
     (ma, va, na), (mb, vb, nb) = _mean_and_its_variance(a), _mean_and_its_variance(b)
-    if ma <= 0:
-        return (float("nan"), *NO_INTERVAL)
+    if not math.isfinite(ma + mb + va + vb) or ma <= 0:
+        return (float("nan") if not ma > 0 else mb / ma, *NO_INTERVAL)
     ratio = mb / ma
     if va + vb == 0:
         return (ratio, ratio, ratio) if max(na, nb) > 1 else (ratio, *NO_INTERVAL)
-    q2 = t_quantile((1 + level) / 2, _welch_df([(vb, nb), (ratio ** 2 * va, na)])) ** 2
+    terms = [(vb, nb), (ratio ** 2 * va, na)]
+    if not any(v > 0 for v, _ in terms):  # ratio 0 and no spread in b: a's alone
+        terms = [(va, na)]
+    q2 = t_quantile((1 + level) / 2, _welch_df(terms)) ** 2
     # (mb - rho ma)^2 <= q2 (vb + rho^2 va), i.e. A rho^2 - 2 ma mb rho + C <= 0
     A, C = ma ** 2 - q2 * va, mb ** 2 - q2 * vb
     if A <= 0:

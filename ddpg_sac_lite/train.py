@@ -117,6 +117,14 @@ class LoopState:
     window_update_time: float = 0.0
 
 
+def checkpoint_lost(run_dir: Path, checkpoint_every: int) -> bool:
+    """Progress beyond the first checkpoint but no checkpoint.pt: the run cannot continue exactly. (A run stopped
+    before its first checkpoint was never checkpointed; --resume restarts it from step 0.)"""
+    progress = run_dir / "progress.csv"
+    logged = pd.read_csv(progress)["step"].max() if progress.exists() else 0
+    return not (run_dir / "checkpoint.pt").exists() and logged > checkpoint_every
+
+
 class Trainer:
     """Owns the environment, agent, buffer and run directory of one run. `train()` below is the usual entry."""
 
@@ -166,9 +174,8 @@ class Trainer:
                 self._load_checkpoint()
                 self._log_segment()
                 return
-            progress = self.run_dir / "progress.csv"
-            logged = pd.read_csv(progress)["step"].max() if progress.exists() else 0
-            if logged > self.config.checkpoint_every:  # a checkpoint must have existed: it was lost, not never made
+            if checkpoint_lost(self.run_dir, self.config.checkpoint_every):
+                logged = pd.read_csv(self.run_dir / "progress.csv")["step"].max()
                 raise CheckpointError(f"--resume: {self.run_dir} has progress up to step {int(logged)} but no "
                                       "checkpoint.pt (checkpoints are not committed to git), so it cannot continue "
                                       "exactly. To retrain it from step 0 with the same seed, move the directory "

@@ -46,9 +46,11 @@ def test_difference_ci_is_welchs_interval():
 
 
 def test_t_quantile_matches_the_t_table():
-    for df, q in [(1, 12.7062), (2, 4.3027), (3, 3.1824), (4, 2.7764), (10, 2.2281), (1e6, 1.9600)]:
+    for df, q in [(1, 12.7062), (2, 4.3027), (3, 3.1824), (4, 2.7764), (10, 2.2281), (1e6, 1.9600),
+                  (1.3, 7.5005), (2.5, 3.5747)]:  # Welch's df is fractional
         assert abs(stats.t_quantile(0.975, df) - q) < 1e-3
     assert abs(stats.t_quantile(0.995, 3) - 5.8409) < 1e-3
+    assert abs(stats.t_quantile(0.9995, 1) - 636.619) < 1e-2  # the far tail of the heaviest t
 
 
 def test_intervals_cover_95_percent_where_a_percentile_bootstrap_covers_less():
@@ -116,6 +118,9 @@ def test_claims_are_supported_where_the_data_say_so_and_inconclusive_where_seeds
     numbers = analysis.claims(clear).set_index("claim")["our numbers"].iloc[0]
     assert numbers.endswith("(sac above twin-ddpg: separated; twin-ddpg above ddpg: separated)")
     assert verdicts(noisy)["DDPG's actor loss"].startswith("inconclusive: cannot tell whether")
+    one_seed = {"ddpg": runs(1000.0, seeds=1), "twin-ddpg": runs(2000.0, seed=1)}
+    assert verdicts(one_seed)["the double-Q trick"] == "inconclusive: a single seed has no spread to judge by"
+    assert verdicts(one_seed)["test return above"].startswith("inconclusive:")
     negative = {"ddpg": runs(-100.0), "twin-ddpg": runs(2000.0, seed=1)}
     assert verdicts(negative)["the double-Q trick"] == \
         "inconclusive: the ratio is undefined, DDPG's return not being positive"

@@ -22,5 +22,6 @@ def test_results_bf16_walker2d_table_is_its_csv():
     text = (ROOT / "benchmarks" / "RESULTS.md").read_text()
     for _, row in table.iterrows():
         numbers = [row[c] for c in ["fp32_final_test", "bf16_final_test", "bf16_minus_fp32", "diff_lo", "diff_hi"]]
-        line = rf"{row['algo']} +{row['step']} +{row['seeds']} +" + " +".join(f"{x:.1f}" for x in numbers)
-        assert re.search(line, text), f"RESULTS.md lacks the bf16_walker2d.csv row: {line}"
+        line = " +".join(re.escape(str(x)) for x in [row["algo"], row["step"], row["seeds"]]
+                         + [f"{x:.1f}" for x in numbers])
+        assert re.search(rf"^{line} ", text, flags=re.M), f"RESULTS.md lacks the bf16_walker2d.csv row: {line}"

@@ -162,11 +162,11 @@ def test_reproduce_is_idempotent(tmp_path, capsys):
 
 
 def test_reproduce_refuses_runs_without_checkpoint(tmp_path, capsys):
-    """A partial run whose checkpoint.pt is missing (as in a clone: checkpoints are not committed) is reported as
-    stopped, with no ETA, and reproduce refuses to start before touching anything."""
+    """A partial run past its first checkpoint whose checkpoint.pt is missing (as in a clone: checkpoints are not
+    committed) is reported as stopped, with no ETA, and reproduce refuses to start before touching anything."""
     common = ["--out", str(tmp_path), "--env", "Pendulum-v1", "--algos", "ddpg", "--seeds", "0", "--steps", "800",
               "--set", "hidden_sizes=16,16", "--set", "warmup_steps=200", "--set", "eval_every=200",
-              "--set", "eval_episodes=1", "--set", "batch_size=32"]
+              "--set", "eval_episodes=1", "--set", "batch_size=32", "--set", "checkpoint_every=200"]
     assert main(["reproduce", *common, "--pause-at", "400"]) == 0
     run = tmp_path / "ddpg" / "seed0"
     (run / "checkpoint.pt").unlink()
