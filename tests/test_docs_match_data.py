@@ -25,3 +25,18 @@ def test_results_bf16_walker2d_table_is_its_csv():
         line = " +".join(re.escape(str(x)) for x in [row["algo"], row["step"], row["seeds"]]
                          + [f"{x:.1f}" for x in numbers])
         assert re.search(rf"^{line} ", text, flags=re.M), f"RESULTS.md lacks the bf16_walker2d.csv row: {line}"
+
+
+def test_readme_performance_summary_is_throughput_csv():
+    """The ranges and the 2x budget that README's performance section quotes, recomputed from the CSV."""
+    bench = pd.read_csv(ROOT / "benchmarks" / "throughput.csv")
+    text = " ".join((ROOT / "README.md").read_text().split())  # one line: the quotes span line breaks
+    for precision in ["fp32", "bf16"]:
+        ratio = bench.loc[bench["precision"] == precision, "ratio"]
+        assert f"{ratio.min():.2f}-{ratio.max():.2f}x faster" in text, precision
+    one = bench[(bench["threads"] == 1) & (bench["precision"] == "fp32")]
+    assert f"fixed cost of {one['fixed_ms'].min():.1f}-{one['fixed_ms'].max():.1f} ms" in text
+    assert f"against SB3's {one['sb3_fixed_ms'].min():.1f}-{one['sb3_fixed_ms'].max():.1f} ms" in text
+    sac = one.set_index("algo").loc["sac"]
+    assert f"leave SAC {1e3 / (2 * sac['sb3']):.1f} ms per update" in text
+    assert f"matmul floor ({1e3 * sac['gflop_per_update'] / sac['peak']:.1f} ms at the measured peak)" in text
