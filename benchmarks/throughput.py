@@ -50,7 +50,7 @@ def walker_transitions(n: int, seed: int = 0):
 
 VARIANTS = {"sac": ("sac", {}), "ddpg": ("ddpg", {}), "twin-ddpg": ("twin-ddpg", {}),
             "twin-ddpg-q1": ("twin-ddpg", {"actor_q": "q1"})}
-"""twin-ddpg trains its actor on min(Q1, Q2), as the paper does; SB3's DDPG with n_critics=2 uses Q1 only, as
+"""twin-ddpg trains its actor on min(Q1, Q2), as the paper's code does; SB3's DDPG with n_critics=2 uses Q1 only, as
 twin-ddpg-q1 does: that row is the same work."""
 
 

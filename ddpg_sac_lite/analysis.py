@@ -123,7 +123,7 @@ def compare(base: dict[str, list[pd.DataFrame]], other: dict[str, list[pd.DataFr
     """Two sets of runs that differ in one setting, per algorithm: final test returns and other - base, 95% CI.
 
     Compared at `until`, by default the last step every run of both sets has reached. An interval that holds 0 means
-    no difference these seeds can detect; with 3 seeds per set, only a large one would show. Algorithms with fewer
+    no difference these seeds can detect; with a few seeds per set, only a large one would show. Algorithms with fewer
     than 2 runs in either set are left out: one run has no seed-to-seed spread to compare against.
     """
     algos = [a for a in ORDER if len(base.get(a, [])) >= 2 and len(other.get(a, [])) >= 2]
@@ -215,7 +215,8 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
     """The paper's claims, each with the numbers that test it and a verdict from our data.
 
     A verdict is "supported" or "not supported" only where a 95% interval over seeds (Welch's t interval of a
-    difference or of a mean slope, Fieller's of a ratio: see stats) settles the question; where it does not, it is
+    difference of means, the one-sample t interval of a mean of per-seed values against a threshold, Fieller's of
+    a ratio: see stats) settles the question; where it does not, it is
     "inconclusive", with what these seeds cannot tell apart. The ordering claim lists the outcome of each of its
     two comparisons.
     """

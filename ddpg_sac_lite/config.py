@@ -54,7 +54,7 @@ class Config:
     n_critics: int = 2
     """Number of critics; targets and (optionally) the actor use their minimum."""
     actor_q: str = "min"
-    """DDPG family: train the actor on 'min' of the critics (the paper's twin DDPG) or on 'q1' (TD3)."""
+    """DDPG family: train the actor on 'min' of the critics (the paper's code) or on 'q1' (TD3)."""
     noise: str = "ou"
     """DDPG family exploration noise, eq. (1): 'ou' (Ornstein-Uhlenbeck), 'gaussian' or 'none'."""
     noise_theta: float = 0.15
