@@ -216,9 +216,8 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
 
     A verdict is "supported" or "not supported" only where a 95% interval over seeds (Welch's t interval of a
     difference of means, the one-sample t interval of a mean of per-seed values against a threshold, Fieller's of
-    a ratio: see stats) settles the question; where it does not, it is
-    "inconclusive", with what these seeds cannot tell apart. The ordering claim lists the outcome of each of its
-    two comparisons.
+    a ratio: see stats) settles the question; where it does not, it is "inconclusive", with what these seeds
+    cannot tell apart. The ordering claim lists the outcome of each of its two comparisons.
     """
     until = until or common_step(groups)
     test, train = _finals(groups, until), _finals(groups, until, "train_return")
@@ -255,10 +254,11 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
             failing(worst, "cannot separate DDPG from {}", outcome=None))
     if {"ddpg", "twin-ddpg"} <= have:
         d, t = test["ddpg"], test["twin-ddpg"]
-        ratio = t.mean() / d.mean() if d.mean() > 0 else np.nan
+        # Fieller's interval: unbounded where DDPG's mean is not clearly above 0, NaN where it is not positive
+        ratio, lo, hi = ratio_ci(d, t)
         one_seed = min(len(d), len(t)) < 2
-        # Fieller's interval: unbounded where DDPG's mean is not clearly above 0
-        _, lo, hi = (ratio, np.nan, np.nan) if one_seed else ratio_ci(d, t)
+        if one_seed:
+            lo = hi = np.nan
         about_double = (1.5, 2.5)  # "about doubles": within a quarter of a factor of 2
         holds = (None if np.isnan(ratio) or one_seed else True if about_double[0] <= lo and hi <= about_double[1]
                  else False if hi < about_double[0] or lo > about_double[1] else None)
