@@ -2,9 +2,9 @@
 Fieller's for a ratio.
 
 With the handful of seeds an RL comparison can afford, the spread of the seeds is
-itself uncertain. The t distribution accounts for that; a percentile bootstrap over 4 seeds
-does not, and its "95%" intervals hold the true mean about 80% of the time. These
-intervals assume that a seed's result is roughly normal around its algorithm's
+itself uncertain. The t distribution accounts for that; a percentile bootstrap over
+4 seeds does not, and its "95%" intervals hold the true mean about 80% of the time.
+These intervals assume that a seed's result is roughly normal around its algorithm's
 mean.
 """
 from __future__ import annotations
@@ -28,7 +28,8 @@ def t_quantile(p: float, df: float) -> float:
     """
     if not (0.5 < p < 1 and df >= 1):
         raise ValueError(f"t_quantile(p={p}, df={df}): needs 0.5 < p < 1 and df >= 1")
-    df = min(df, 1e7)  # t is then the normal to 7 digits; lgamma's difference stays exact
+    # beyond 1e7, t is the normal to 7 digits, and lgamma's difference would lose them
+    df = min(df, 1e7)
     log_c = math.lgamma((df + 1) / 2) - math.lgamma(df / 2) - 0.5 * math.log(math.pi)
 
     def cdf(t: float) -> float:
@@ -59,6 +60,12 @@ def _welch_df(terms: list[tuple[float, int]]) -> float:
     (variance, count) pairs."""
     total = sum(v for v, _ in terms)
     return total ** 2 / sum(v ** 2 / (n - 1) for v, n in terms if n > 1 and v > 0)
+
+
+def _without_spread(value: float, na: int, nb: int) -> tuple[float, float, float]:
+    """The interval where neither set varies: width 0 if some set has several values,
+    none (NaN) for two single values."""
+    return (value, value, value) if max(na, nb) > 1 else (value, *NO_INTERVAL)
 
 
 def mean_ci(samples, level: float = 0.95):
@@ -93,7 +100,7 @@ def difference_ci(a, b, level: float = 0.95) -> tuple[float, float, float]:
     if not math.isfinite(va + vb + diff):  # a NaN or infinite result among the seeds
         return (diff, *NO_INTERVAL)
     if va + vb == 0:
-        return (diff, diff, diff) if max(na, nb) > 1 else (diff, *NO_INTERVAL)
+        return _without_spread(diff, na, nb)
     q = t_quantile((1 + level) / 2, _welch_df([(va, na), (vb, nb)]))
     half = q * math.sqrt(va + vb)
     return diff, diff - half, diff + half
@@ -112,7 +119,7 @@ def ratio_ci(a, b, level: float = 0.95) -> tuple[float, float, float]:
         return (float("nan") if not ma > 0 else mb / ma, *NO_INTERVAL)
     ratio = mb / ma
     if va + vb == 0:
-        return (ratio, ratio, ratio) if max(na, nb) > 1 else (ratio, *NO_INTERVAL)
+        return _without_spread(ratio, na, nb)
     terms = [(vb, nb), (ratio ** 2 * va, na)]
     if not any(v > 0 for v, _ in terms):  # ratio 0 and no spread in b: a's alone
         terms = [(va, na)]

@@ -61,8 +61,10 @@ def test_intervals_cover_95_percent_where_a_percentile_bootstrap_covers_less():
         a, b = rng.normal(1000, 300, 4), rng.normal(3000, 900, 4)
         _, lo, hi = stats.mean_ci(a[:, None])
         covered["mean"] += lo[0] <= 1000 <= hi[0]
-        covered["difference"] += stats.difference_ci(a, b)[1] <= 2000 <= stats.difference_ci(a, b)[2]
-        covered["ratio"] += stats.ratio_ci(a, b)[1] <= 3 <= stats.ratio_ci(a, b)[2]
+        _, lo, hi = stats.difference_ci(a, b)
+        covered["difference"] += lo <= 2000 <= hi
+        _, lo, hi = stats.ratio_ci(a, b)
+        covered["ratio"] += lo <= 3 <= hi
         boot = np.percentile(a[rng.integers(0, 4, (1000, 4))].mean(axis=1), [2.5, 97.5])
         covered["bootstrap"] += boot[0] <= 1000 <= boot[1]
     rate = {k: v / trials for k, v in covered.items()}
