@@ -25,7 +25,7 @@ class OffPolicyAgent(torch.nn.Module):
     def __init__(self, config: Config, obs_dim: int, act_dim: int,
                  actor: torch.nn.Module):
         super().__init__()
-        self.config, self.obs_dim, self.act_dim = config, obs_dim, act_dim
+        self.config, self.act_dim = config, act_dim
         self.actor = actor
         self.critic = CriticEnsemble(obs_dim, act_dim, config.hidden_sizes,
                                      config.n_critics)
@@ -105,5 +105,6 @@ class OffPolicyAgent(torch.nn.Module):
         optimizer.step()
 
     def value_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """The estimate the targets use: the minimum over critics (one critic: Q1)."""
-        return self.critic(obs, action).min(dim=0).values
+        """The online critics' Q(s, a), reduced as the targets reduce theirs: the minimum
+        over critics (one critic: Q1)."""
+        return self.critic.min_q(obs, action)

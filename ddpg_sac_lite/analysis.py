@@ -6,10 +6,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .config import ALGOS
 from .plotting import aligned, group_runs
 from .stats import difference_ci, mean_ci, ratio_ci
 
-ORDER = ["ddpg", "twin-ddpg", "sac"]
+ORDER = list(ALGOS)
 
 RESULTS = "results/walker2d-v4-bf16"
 """The result set the book and the README figure read, relative to the repository root: the paper runs (every

@@ -103,39 +103,59 @@ class Config:
 
     def validate(self) -> "Config":
         """Raise ConfigError on any value that cannot run; return self."""
+        def at_least(name: str, low: int) -> tuple[bool, str]:
+            value = getattr(self, name)
+            return value >= low, f"{name}={value!r} must be >= {low}"
+
+        def positive(name: str) -> tuple[bool, str]:
+            value = getattr(self, name)
+            return value > 0, f"{name}={value!r} must be positive"
+
+        # the algorithm's name labels its results, so it must match the critics it trains
+        critics_needed = {"ddpg": "exactly 1", "twin-ddpg": "2 or more"}.get(self.algo, "1 or more")
+        critics_fit = {"ddpg": self.n_critics == 1, "twin-ddpg": self.n_critics >= 2}.get(
+            self.algo, self.n_critics >= 1)
         checks = [
             (self.algo in ALGOS, f"algo={self.algo!r} is unknown; choose one of {', '.join(ALGOS)}"),
-            (self.total_steps > 0, "total_steps must be positive"),
-            (self.warmup_steps >= 0, "warmup_steps must be >= 0"),
-            (self.update_every >= 1, "update_every must be >= 1"),
-            (self.batch_size >= 1, "batch_size must be >= 1"),
+            positive("total_steps"),
+            at_least("warmup_steps", 0),
+            at_least("update_every", 1),
+            at_least("batch_size", 1),
             (self.buffer_size >= self.batch_size,
              f"batch_size={self.batch_size} is larger than buffer_size={self.buffer_size}; "
              "lower batch_size or raise buffer_size"),
-            (self.eval_every >= 1, "eval_every must be >= 1"),
-            (self.eval_episodes >= 1, "eval_episodes must be >= 1"),
-            (self.checkpoint_every >= 1, "checkpoint_every must be >= 1"),
+            at_least("eval_every", 1),
+            at_least("eval_episodes", 1),
+            at_least("checkpoint_every", 1),
             (0.0 <= self.gamma < 1.0, f"gamma={self.gamma} must lie in [0, 1)"),
             (0.0 < self.tau <= 1.0, f"tau={self.tau} must lie in (0, 1]: 1 copies the online network, "
                                     "small values (1e-3) make the target lag"),
-            (self.actor_lr > 0, f"actor_lr={self.actor_lr} must be positive"),
-            (self.critic_lr > 0, f"critic_lr={self.critic_lr} must be positive"),
-            (self.alpha_lr > 0, f"alpha_lr={self.alpha_lr} must be positive"),
-            (self.actor_weight_decay >= 0, "actor_weight_decay must be >= 0"),
-            (self.critic_weight_decay >= 0, "critic_weight_decay must be >= 0"),
+            positive("actor_lr"),
+            positive("critic_lr"),
+            positive("alpha_lr"),
+            at_least("actor_weight_decay", 0),
+            at_least("critic_weight_decay", 0),
             (len(self.hidden_sizes) >= 1 and all(h >= 1 for h in self.hidden_sizes),
              f"hidden_sizes={self.hidden_sizes} needs one or more positive widths, e.g. 256,256"),
-            (self.n_critics >= 1, "n_critics must be >= 1"),
+            (critics_fit, f"n_critics={self.n_critics} does not fit algo={self.algo!r}, which needs "
+                          f"{critics_needed}; for DDPG with clipped double-Q use algo='twin-ddpg'"),
             (self.actor_q in ("min", "q1"), f"actor_q={self.actor_q!r}: choose 'min' or 'q1'"),
             (self.noise in ("ou", "gaussian", "none"), f"noise={self.noise!r}: choose 'ou', 'gaussian' or 'none'"),
-            (self.noise_theta > 0 and self.noise_dt > 0 and self.noise_sigma >= 0,
-             "noise_theta and noise_dt must be positive and noise_sigma >= 0"),
-            (self.alpha >= 0, f"alpha={self.alpha} must be >= 0"),
-            (not self.autotune_alpha or self.alpha > 0, "autotune_alpha needs a positive initial alpha"),
-            (self.log_std_min < self.log_std_max, "log_std_min must be below log_std_max"),
+            positive("noise_theta"),
+            positive("noise_dt"),
+            at_least("noise_sigma", 0),
+            # x <- x (1 - theta dt) + ...: the recursion diverges unless |1 - theta dt| < 1
+            (self.noise != "ou" or self.noise_theta * self.noise_dt < 2,
+             f"noise_theta * noise_dt = {self.noise_theta * self.noise_dt:g} must be below 2, or the OU "
+             "process diverges; the paper uses theta=0.15 with dt=0.01"),
+            at_least("alpha", 0),
+            (not self.autotune_alpha or self.alpha > 0,
+             f"autotune_alpha learns log(alpha), so it needs a positive initial alpha, not alpha={self.alpha}"),
+            (self.log_std_min < self.log_std_max,
+             f"log_std_min={self.log_std_min} must be below log_std_max={self.log_std_max}"),
             (self.precision in ("fp32", "bf16"), f"precision={self.precision!r}: choose 'fp32' or 'bf16'"),
             (self.device in ("cpu", "cuda", "auto"), f"device={self.device!r}: choose 'cpu', 'cuda' or 'auto'"),
-            (self.threads >= 1, "threads must be >= 1"),
+            at_least("threads", 1),
         ]
         for ok, message in checks:
             if not ok:
@@ -207,8 +227,9 @@ def parse_overrides(pairs: list[str]) -> dict:
             else:
                 value = raw
         except ValueError:
-            raise ConfigError(f"--set {name}={raw!r}: expected a value of type "
-                              f"{type(default).__name__ if default is not None else 'float'}") from None
+            expected = ("comma-separated widths, e.g. hidden_sizes=256,256" if name == "hidden_sizes"
+                        else f"a value of type {type(default).__name__ if default is not None else 'float'}")
+            raise ConfigError(f"--set {name}={raw!r}: expected {expected}") from None
         out[name] = value
     return out
 

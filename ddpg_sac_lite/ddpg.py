@@ -34,7 +34,7 @@ class DDPG(OffPolicyAgent):
         With one critic, the minimum is Q_bar itself.
         """
         next_action = self.actor_target(b.next_obs)
-        next_q = self.critic_target(b.next_obs, next_action).min(dim=0).values
+        next_q = self.critic_target.min_q(b.next_obs, next_action)
         return td_target(b.reward, b.terminated, next_q, self.config.gamma)
 
     def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, dict]:
@@ -44,7 +44,7 @@ class DDPG(OffPolicyAgent):
         if self.config.actor_q == "q1":
             q = self.critic(obs, action, first=1)[0]
         else:
-            q = self.critic(obs, action).min(dim=0).values
+            q = self.critic.min_q(obs, action)
         return dpg_actor_loss(q), {}
 
     def target_pairs(self):

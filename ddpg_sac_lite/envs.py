@@ -30,6 +30,11 @@ def make_env(env_id: str, render_mode: str | None = None) -> gym.Env:
                        "but DDPG and SAC need continuous (Box) actions; "
                        "choose a continuous-control environment "
                        "such as Pendulum-v1 or Walker2d-v4")
+    if not (np.isfinite(env.action_space.low).all() and np.isfinite(env.action_space.high).all()):
+        env.close()
+        raise EnvError(f"{env_id} has unbounded actions {env.action_space}; the actors act in "
+                       "[-1, 1], scaled to the box, which needs finite bounds: choose an "
+                       "environment with a bounded action box, such as Pendulum-v1 or Walker2d-v4")
     if (not isinstance(env.observation_space, gym.spaces.Box)
             or len(env.observation_space.shape) != 1):
         env.close()

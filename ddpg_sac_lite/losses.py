@@ -86,8 +86,13 @@ def tanh_log_det_jacobian(u: torch.Tensor) -> torch.Tensor:
 
 
 def squashed_gaussian_log_prob(u: torch.Tensor, mean: torch.Tensor,
-                               log_std: torch.Tensor) -> torch.Tensor:
+                               log_std: torch.Tensor,
+                               eps: torch.Tensor | None = None) -> torch.Tensor:
     """log pi(a|s) for a = tanh(u), u ~ N(mean, exp(log_std)): eq. (17), first line, in
-    its stable form."""
-    eps = (u - mean) * torch.exp(-log_std)
+    its stable form.
+
+    A sampler that drew u = mean + sigma eps passes its eps, which it need not recompute.
+    """
+    if eps is None:
+        eps = (u - mean) * torch.exp(-log_std)
     return gaussian_log_prob(eps, log_std) - tanh_log_det_jacobian(u)

@@ -12,7 +12,7 @@ import math
 import torch
 from torch import nn
 
-from .losses import gaussian_log_prob, tanh_log_det_jacobian
+from .losses import squashed_gaussian_log_prob
 
 
 def mlp(sizes: list[int], out_activation: nn.Module | None = None) -> nn.Sequential:
@@ -74,7 +74,7 @@ class SquashedGaussianActor(nn.Module):
         u = mean + log_std.exp() * eps                                       # eq. (15)
         if not with_log_prob:
             return torch.tanh(u), None
-        log_prob = gaussian_log_prob(eps, log_std) - tanh_log_det_jacobian(u)  # (17)
+        log_prob = squashed_gaussian_log_prob(u, mean, log_std, eps)         # eq. (17)
         return torch.tanh(u), log_prob                                       # eq. (16)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -92,7 +92,6 @@ class CriticEnsemble(nn.Module):
     def __init__(self, obs_dim: int, act_dim: int, hidden: tuple, n: int):
         super().__init__()
         sizes = [obs_dim + act_dim, *hidden, 1]
-        self.n = n
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
         for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
@@ -119,6 +118,10 @@ class CriticEnsemble(nn.Module):
         # between 256 and 512 to an even number
         with torch.autocast(x.device.type, enabled=False):
             return torch.baddbmm(b_out, x.float(), w_out).squeeze(-1)
+
+    def min_q(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        """min_i Q_i(s, a), shape (batch,); with one critic, Q_1 itself."""
+        return self(obs, act).min(dim=0).values
 
 
 @contextlib.contextmanager

@@ -65,4 +65,6 @@ def make_noise(kind: str, dim: int, theta: float, sigma: float, dt: float,
         return OrnsteinUhlenbeckNoise(dim, theta, sigma, dt, seed)
     if kind == "gaussian":
         return GaussianNoise(dim, sigma, seed)
-    return GaussianNoise(dim, 0.0, seed)  # 'none': a zero process keeps one code path
+    if kind == "none":
+        return GaussianNoise(dim, 0.0, seed)  # a zero process keeps one code path
+    raise ValueError(f"noise kind {kind!r} is unknown; choose 'ou', 'gaussian' or 'none'")

@@ -38,7 +38,7 @@ class SAC(OffPolicyAgent):
         y = r + gamma (1 - d) [min_j Q_bar_j(s', a') - alpha log pi(a'|s')].
         """
         next_action, next_log_prob = self.actor.sample(b.next_obs)
-        min_next_q = self.critic_target(b.next_obs, next_action).min(dim=0).values
+        min_next_q = self.critic_target.min_q(b.next_obs, next_action)
         next_value = soft_value(min_next_q, next_log_prob, self.alpha)
         return td_target(b.reward, b.terminated, next_value, self.config.gamma)
 
@@ -46,7 +46,7 @@ class SAC(OffPolicyAgent):
         """Eq. (13): alpha log pi(f(eps; s)|s) - min_i Q_i(s, f(eps; s)), the action
         reparameterized by eq. (12)."""
         action, log_prob = self.actor.sample(obs)
-        min_q = self.critic(obs, action).min(dim=0).values
+        min_q = self.critic.min_q(obs, action)
         return sac_policy_loss(log_prob, min_q, self.alpha), {"log_prob": log_prob}
 
     def after_actor_step(self, info: dict) -> None:

@@ -2,11 +2,12 @@
 
 A run directory holds config.json (the config and where it ran), progress.csv (one row every eval_every steps),
 checkpoint.pt (everything needed to continue bit for bit) and, when finished, actor.pt (final actor weights).
-Checkpoints are taken at episode ends, so the environment's only state to save is its random generator.
+Checkpoints are taken at episode ends, so the environment's only state to save is its random generator. The one
+exception is the last checkpoint of a run that reaches total_steps mid-episode: extending that run (--resume with
+more --steps) starts a fresh episode, and it warns that the result differs from a run trained that long at once.
 """
 from __future__ import annotations
 
-import csv
 import io
 import json
 import math
@@ -15,6 +16,7 @@ import platform
 import subprocess
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -128,8 +130,9 @@ def checkpoint_lost(run_dir: Path, checkpoint_every: int) -> bool:
 class Trainer:
     """Owns the environment, agent, buffer and run directory of one run. `train()` below is the usual entry."""
 
-    def __init__(self, config: Config, run_dir: str | Path | None = None, resume: bool = False,
-                 callback: Callable[[dict], None] | None = None, progress_bar: bool = False):
+    def __init__(self, config: Config, run_dir: str | Path | None = None,
+                 resume: bool = False, callback: Callable[[dict], None] | None = None,
+                 progress_bar: bool = False):
         self.config = config.validate()
         self.device = resolve_device(config.device)
         self.env = make_env(config.env_id)  # raises before anything is written
@@ -143,7 +146,8 @@ class Trainer:
         act_dim = self.env.action_space.shape[0]
         self.scaler = ActionScaler(self.env.action_space)
         self.agent = make_agent(config, obs_dim, act_dim).to(self.device)
-        self.buffer = ReplayBuffer(obs_dim, act_dim, config.buffer_size, seed=config.seed + 2, device=self.device)
+        self.buffer = ReplayBuffer(obs_dim, act_dim, config.buffer_size,
+                                   seed=config.seed + 2, device=self.device)
         self.action_rng = np.random.default_rng(config.seed + 3)  # warm-up actions
         self.state = LoopState()
         self.obs, _ = self.env.reset(seed=config.seed)
@@ -196,12 +200,17 @@ class Trainer:
         with open(self.run_dir / "segments.jsonl", "a") as f:
             f.write(json.dumps(line) + "\n")
 
-    def _save_checkpoint(self) -> None:
+    def _save_checkpoint(self, mid_episode: bool = False) -> None:
+        # a finite loss can still be followed by an optimizer step that writes NaN into the weights
+        bad = [name for name, p in self.agent.named_parameters() if not torch.isfinite(p).all()]
+        if bad:
+            raise TrainingDiverged(self._diverged(bad, f"at step {self.state.step}"))
         self._update_wall_time()
         self.state.last_checkpoint_step = self.state.step
         agent = self.agent
         payload = {
             "step": self.state.step,
+            "mid_episode": mid_episode,
             "agent": agent.state_dict(),
             "optimizers": {name: opt.state_dict() for name, opt in self._optimizers().items()},
             "noise": agent.noise.state_dict() if hasattr(agent, "noise") else None,
@@ -219,14 +228,18 @@ class Trainer:
             self.agent.load_state_dict(payload["agent"])
         except Exception as e:  # a truncated or foreign file
             raise CheckpointError(f"checkpoint {self.checkpoint_path} cannot be read ({type(e).__name__}: {e}); "
-                                  "it is corrupt. Move it away and rerun with --resume to restart this run "
-                                  "from step 0 (progress.csv is rewritten), or restore it from a backup") from None
+                                  "it is corrupt. Restore it from a backup, or move the whole run directory away "
+                                  "and rerun to retrain the run from step 0 with the same seed") from None
         for name, opt in self._optimizers().items():
             opt.load_state_dict(payload["optimizers"][name])
         if payload["noise"] is not None:
             self.agent.noise.load_state_dict(payload["noise"])
         self.buffer.load_state_dict(payload["buffer"])
         self.state = LoopState(**payload["loop"])
+        if payload.get("mid_episode") and self.config.total_steps > self.state.step:
+            warnings.warn(f"{self.run_dir} ended mid-episode at step {self.state.step}; the extension starts a "
+                          "fresh episode, so its rows from here on differ from those of a run trained to "
+                          f"{self.config.total_steps} steps at once", stacklevel=2)
         torch.set_rng_state(payload["rng"]["torch"])
         if payload["rng"]["cuda"] is not None:
             torch.cuda.set_rng_state_all(payload["rng"]["cuda"])
@@ -293,7 +306,7 @@ class Trainer:
             bar.close()
         if self.run_dir is not None and st.step >= cfg.total_steps:
             if st.last_checkpoint_step != st.step:  # the run ended mid-episode
-                self._save_checkpoint()
+                self._save_checkpoint(mid_episode=True)
             self._save_actor()
         return self.agent, pd.DataFrame(self.history, columns=COLUMNS)
 
@@ -354,12 +367,14 @@ class Trainer:
         since_step, self._last_check = self._last_check, self.state.step
         bad = [k for k, v in self.state.window_stats.items() if not torch.isfinite(torch.as_tensor(v)).all()]
         if bad:
-            kept = (f"the last good checkpoint (step {self.state.last_checkpoint_step}) is kept in "
-                    f"{self.checkpoint_path}" if self.run_dir is not None and self.checkpoint_path.exists()
-                    else "no checkpoint had been written yet")
-            raise TrainingDiverged(f"{', '.join(bad)} became NaN/Inf between step {since_step} and step "
-                                   f"{self.state.step}; training stopped and {kept}. Lower the learning rates "
-                                   "or check the rewards for NaN")
+            raise TrainingDiverged(self._diverged(bad, f"between step {since_step} and step {self.state.step}"))
+
+    def _diverged(self, bad: list[str], when: str) -> str:
+        kept = (f"the last good checkpoint (step {self.state.last_checkpoint_step}) is kept in "
+                f"{self.checkpoint_path}" if self.run_dir is not None and self.checkpoint_path.exists()
+                else "no checkpoint had been written yet")
+        return (f"{', '.join(bad)} became NaN/Inf {when}; training stopped and {kept}. Lower the learning rates "
+                "or check the rewards for NaN")
 
     def _log_row(self) -> None:
         self._update_wall_time()
@@ -412,7 +427,7 @@ def _untrained_agent(run_dir: Path, device: str):
     env = make_env(config.env_id)
     agent = make_agent(config, env.observation_space.shape[0], env.action_space.shape[0])
     env.close()
-    return agent
+    return agent.to(resolve_device(device))
 
 
 def load_committed_actor(run_dir: str | Path, device: str = "cpu"):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from ddpg_sac_lite import make_config
+from ddpg_sac_lite import ConfigError, EnvError, make_config, make_env
 from ddpg_sac_lite.buffer import ReplayBuffer
 from ddpg_sac_lite.envs import ActionScaler
 from ddpg_sac_lite.train import Trainer, make_agent
@@ -160,3 +160,37 @@ def test_bf16_update_keeps_values_losses_and_statistics_in_fp32(algo):
             q = agent.critic(obs, act)
     # bf16 spaces its numbers 2 apart between 256 and 512; the bf16 layers' rounding moves Q by far less
     assert q.dtype == torch.float32 and torch.allclose(q, exact, atol=0.1) and not torch.equal(q, exact)
+
+
+@pytest.mark.parametrize("algo,n,fits", [("ddpg", 1, True), ("ddpg", 2, False), ("twin-ddpg", 1, False),
+                                         ("twin-ddpg", 3, True), ("sac", 1, True)])
+def test_algo_name_must_match_its_critics(algo, n, fits):
+    """Results are labelled by algo, so a 'ddpg' with two critics would be twin DDPG under DDPG's name."""
+    if fits:
+        assert make_config(algo, "Pendulum-v1", "quick", n_critics=n).n_critics == n
+    else:
+        with pytest.raises(ConfigError, match=f"n_critics={n} does not fit algo='{algo}'.*use algo='twin-ddpg'"):
+            make_config(algo, "Pendulum-v1", "quick", n_critics=n)
+
+
+def test_unstable_ou_noise_and_unknown_noise_are_refused():
+    with pytest.raises(ConfigError, match="noise_theta \\* noise_dt = 2 must be below 2"):
+        make_config("ddpg", noise_theta=2.0, noise_dt=1.0)
+    from ddpg_sac_lite.noise import make_noise
+    with pytest.raises(ValueError, match="noise kind 'pink' is unknown"):
+        make_noise("pink", 2, 0.15, 0.2, 0.01, seed=0)
+
+
+def test_unbounded_actions_are_refused():
+    gym.register("UnboundedActions-v0", entry_point=_UnboundedEnv)
+    try:
+        with pytest.raises(EnvError, match="unbounded actions"):
+            make_env("UnboundedActions-v0")
+    finally:
+        gym.registry.pop("UnboundedActions-v0")
+
+
+class _UnboundedEnv(gym.Env):
+    def __init__(self, render_mode=None):
+        self.observation_space = gym.spaces.Box(-1.0, 1.0, (3,))
+        self.action_space = gym.spaces.Box(-np.inf, np.inf, (1,))

@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import pandas as pd
@@ -114,7 +115,10 @@ def test_corrupt_checkpoint_is_reported(tmp_path):
         train(cfg.replace(total_steps=1800), run_dir=tmp_path, resume=True)
 
 
-def test_nan_stops_run_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
+def train_poisoned_sac(tmp_path, monkeypatch, poison, message):
+    """Train SAC with poison(agent, stats, n) applied after its n-th update; it must stop with `message` and keep
+    the checkpoint of step 1200, finite (updates start after the 500 warm-up steps, one per step, and checkpoints
+    follow every 400 steps)."""
     from ddpg_sac_lite.sac import SAC
     cfg = make_config("sac", "Pendulum-v1", "quick", **SMALL)
     real_update, calls = SAC.update, {"n": 0}
@@ -122,15 +126,44 @@ def test_nan_stops_run_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
     def poisoned(self, batch):
         calls["n"] += 1
         stats = real_update(self, batch)
-        if calls["n"] >= 1000:  # update 1000 happens at step 1500, after the checkpoints at 400, 800 and 1200
-            stats["critic_loss"] = torch.tensor(float("nan"))
+        poison(self, stats, calls["n"])
         return stats
     monkeypatch.setattr(SAC, "update", poisoned)
-    with pytest.raises(TrainingDiverged, match=r"critic_loss became NaN/Inf between step \d+ and step \d+"):
+    with pytest.raises(TrainingDiverged, match=message):
         train(cfg, run_dir=tmp_path)
     payload = torch.load(tmp_path / "checkpoint.pt", weights_only=False)
     assert payload["step"] == 1200
     assert all(torch.isfinite(v).all() for v in payload["agent"].values())
+
+
+def test_nan_stops_run_and_keeps_last_good_checkpoint(tmp_path, monkeypatch):
+    def nan_loss(agent, stats, n):
+        if n >= 1000:  # update 1000 happens at step 1500, after the checkpoints at 400, 800 and 1200
+            stats["critic_loss"] = torch.tensor(float("nan"))
+    train_poisoned_sac(tmp_path, monkeypatch, nan_loss, r"critic_loss became NaN/Inf between step \d+ and step \d+")
+
+
+def test_nan_weights_are_never_checkpointed(tmp_path, monkeypatch):
+    """A step can write NaN into the weights while the logged loss, computed before it, is finite."""
+    def nan_weight(agent, stats, n):
+        if n == 1100:  # the last update before the checkpoint at step 1600
+            with torch.no_grad():
+                agent.critic.weights[0][0, 0, 0] = float("nan")
+    train_poisoned_sac(tmp_path, monkeypatch, nan_weight,
+                       r"critic\.weights\.0 became NaN/Inf at step 1600; .*step 1200")
+
+
+def test_extending_a_run_that_ended_mid_episode_warns(tmp_path):
+    """Pendulum's episodes last 200 steps, so a 2100-step run ends mid-episode."""
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 2100})
+    train(cfg, run_dir=tmp_path)
+    assert torch.load(tmp_path / "checkpoint.pt", weights_only=False)["mid_episode"]
+    with pytest.warns(UserWarning, match="ended mid-episode at step 2100; the extension starts a fresh episode"):
+        train(cfg.replace(total_steps=2500), run_dir=tmp_path, resume=True)
+    # resuming the finished run without extending it is silent
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        train(cfg.replace(total_steps=2500), run_dir=tmp_path, resume=True)
 
 
 def test_cli_plot_and_evaluate(tmp_path, capsys):
