@@ -1,5 +1,5 @@
 title: "DDPG vs SAC: off-policy actor-critics for continuous control"
-author: ddpg_sac_lite
+author: the ddpg_sac_lite authors
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
