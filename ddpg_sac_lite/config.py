@@ -22,7 +22,7 @@ class Config:
     total_steps: int = 1_000_000
     """Environment steps to train for."""
     seed: int = 0
-    """Seeds the networks, the replay sampling, the noise and the environment."""
+    """Seeds the networks, the replay sampling, the noise and the environment (stream_seeds)."""
     warmup_steps: int = 4096
     """Uniformly random actions for this many first steps, before the policy acts."""
     update_every: int = 4
@@ -100,6 +100,20 @@ class Config:
 
     def replace(self, **changes) -> "Config":
         return Config.from_dict({**self.to_dict(), **changes})
+
+    def stream_seeds(self) -> dict[str, int]:
+        """The seed of each random stream of a run, all from the one `seed`.
+
+        Plain offsets: they make the streams of seeds s and s + k coincide (the
+        Experiments chapter shows it). numpy.random.SeedSequence(seed).spawn would
+        not, but it would change every committed run.
+        """
+        s = self.seed
+        return {"torch": s,        # initial weights, SAC's action samples
+                "env": s,          # the training environment's resets
+                "noise": s + 1,    # DDPG's exploration noise
+                "replay": s + 2,   # the replay buffer's sampling
+                "warmup": s + 3}   # the uniformly random warm-up actions
 
     def validate(self) -> "Config":
         """Raise ConfigError on any value that cannot run; return self."""

@@ -26,7 +26,7 @@ class DDPG(OffPolicyAgent):
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.noise = make_noise(config.noise, act_dim, config.noise_theta,
                                 config.noise_sigma, config.noise_dt,
-                                seed=config.seed + 1)
+                                seed=config.stream_seeds()["noise"])
 
     def td_target(self, b: Batch) -> torch.Tensor:
         """Eq. (2): y = r + gamma (1 - d) min_j Q_bar_j(s', mu_bar(s')).

@@ -141,16 +141,17 @@ class Trainer:
         self.run_dir = Path(run_dir) if run_dir is not None else None
         self.history: list[dict] = []
         torch.set_num_threads(config.threads)
-        torch.manual_seed(config.seed)
+        seeds = config.stream_seeds()
+        torch.manual_seed(seeds["torch"])
         obs_dim = self.env.observation_space.shape[0]
         act_dim = self.env.action_space.shape[0]
         self.scaler = ActionScaler(self.env.action_space)
         self.agent = make_agent(config, obs_dim, act_dim).to(self.device)
         self.buffer = ReplayBuffer(obs_dim, act_dim, config.buffer_size,
-                                   seed=config.seed + 2, device=self.device)
-        self.action_rng = np.random.default_rng(config.seed + 3)  # warm-up actions
+                                   seed=seeds["replay"], device=self.device)
+        self.action_rng = np.random.default_rng(seeds["warmup"])
         self.state = LoopState()
-        self.obs, _ = self.env.reset(seed=config.seed)
+        self.obs, _ = self.env.reset(seed=seeds["env"])
         self.episode_return = 0.0
         if self.run_dir is not None:
             self._open_run_dir(resume)
