@@ -5,6 +5,8 @@ import dataclasses
 from dataclasses import dataclass, fields
 
 ALGOS = ("ddpg", "twin-ddpg", "sac")
+EVAL_SEED_OFFSET = 1_000_000
+"""Test episodes are seeded far from every training stream (Config.stream_seeds)."""
 
 
 class ConfigError(ValueError):
@@ -113,7 +115,8 @@ class Config:
                 "env": s,          # the training environment's resets
                 "noise": s + 1,    # DDPG's exploration noise
                 "replay": s + 2,   # the replay buffer's sampling
-                "warmup": s + 3}   # the uniformly random warm-up actions
+                "warmup": s + 3,   # the uniformly random warm-up actions
+                "eval": EVAL_SEED_OFFSET + 1000 * s}  # test episode i: this + i
 
     def validate(self) -> "Config":
         """Raise ConfigError on any value that cannot run; return self."""
@@ -126,9 +129,10 @@ class Config:
             return value > 0, f"{name}={value!r} must be positive"
 
         # the algorithm's name labels its results, so it must match the critics it trains
-        critics_needed = {"ddpg": "exactly 1", "twin-ddpg": "2 or more"}.get(self.algo, "1 or more")
-        critics_fit = {"ddpg": self.n_critics == 1, "twin-ddpg": self.n_critics >= 2}.get(
-            self.algo, self.n_critics >= 1)
+        critics_fit, critics_fix = {
+            "ddpg": (self.n_critics == 1, "n_critics=1, or algo='twin-ddpg' for clipped double-Q"),
+            "twin-ddpg": (self.n_critics >= 2, "n_critics=2, or algo='ddpg' for one critic"),
+        }.get(self.algo, (self.n_critics >= 1, "n_critics=2, as in the paper"))
         checks = [
             (self.algo in ALGOS, f"algo={self.algo!r} is unknown; choose one of {', '.join(ALGOS)}"),
             positive("total_steps"),
@@ -151,17 +155,16 @@ class Config:
             at_least("critic_weight_decay", 0),
             (len(self.hidden_sizes) >= 1 and all(h >= 1 for h in self.hidden_sizes),
              f"hidden_sizes={self.hidden_sizes} needs one or more positive widths, e.g. 256,256"),
-            (critics_fit, f"n_critics={self.n_critics} does not fit algo={self.algo!r}, which needs "
-                          f"{critics_needed}; for DDPG with clipped double-Q use algo='twin-ddpg'"),
+            (critics_fit, f"n_critics={self.n_critics} does not fit algo={self.algo!r}; use {critics_fix}"),
             (self.actor_q in ("min", "q1"), f"actor_q={self.actor_q!r}: choose 'min' or 'q1'"),
             (self.noise in ("ou", "gaussian", "none"), f"noise={self.noise!r}: choose 'ou', 'gaussian' or 'none'"),
             positive("noise_theta"),
             positive("noise_dt"),
             at_least("noise_sigma", 0),
             # x <- x (1 - theta dt) + ...: the recursion diverges unless |1 - theta dt| < 1
-            (self.noise != "ou" or self.noise_theta * self.noise_dt < 2,
+            (self.algo == "sac" or self.noise != "ou" or self.noise_theta * self.noise_dt < 2,
              f"noise_theta * noise_dt = {self.noise_theta * self.noise_dt:g} must be below 2, or the OU "
-             "process diverges; the paper uses theta=0.15 with dt=0.01"),
+             "process diverges; the paper preset uses theta=0.15 with dt=0.01"),
             at_least("alpha", 0),
             (not self.autotune_alpha or self.alpha > 0,
              f"autotune_alpha learns log(alpha), so it needs a positive initial alpha, not alpha={self.alpha}"),

@@ -30,7 +30,7 @@ def make_env(env_id: str, render_mode: str | None = None) -> gym.Env:
                        "but DDPG and SAC need continuous (Box) actions; "
                        "choose a continuous-control environment "
                        "such as Pendulum-v1 or Walker2d-v4")
-    if not (np.isfinite(env.action_space.low).all() and np.isfinite(env.action_space.high).all()):
+    if not env.action_space.is_bounded():
         env.close()
         raise EnvError(f"{env_id} has unbounded actions {env.action_space}; the actors act in "
                        "[-1, 1], scaled to the box, which needs finite bounds: choose an "

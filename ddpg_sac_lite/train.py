@@ -3,8 +3,10 @@
 A run directory holds config.json (the config and where it ran), progress.csv (one row every eval_every steps),
 checkpoint.pt (everything needed to continue bit for bit) and, when finished, actor.pt (final actor weights).
 Checkpoints are taken at episode ends, so the environment's only state to save is its random generator. The one
-exception is the last checkpoint of a run that reaches total_steps mid-episode: extending that run (--resume with
-more --steps) starts a fresh episode, and it warns that the result differs from a run trained that long at once.
+exception is the last checkpoint of a run that reaches total_steps mid-episode. Extending a finished run (--resume
+with more --steps) repeats a run trained that long at once only if it ended at an episode end on the eval_every
+grid (its last progress row restarts the averaging window); otherwise the extension warns. Checkpoints written
+before these two facts were recorded extend silently.
 """
 from __future__ import annotations
 
@@ -37,7 +39,6 @@ COLUMNS = ["step", "episode", "train_return", "test_return", "test_return_std", 
            "q_mean", "alpha", "entropy", "q_pred", "mc_return", "updates", "updates_per_s", "wall_time_s"]
 TIMING_COLUMNS = ["updates_per_s", "wall_time_s"]
 """Wall-clock columns: the only ones that differ between two runs of the same seed."""
-EVAL_SEED_OFFSET = 1_000_000
 
 
 class TrainingDiverged(RuntimeError):
@@ -211,6 +212,7 @@ class Trainer:
         agent = self.agent
         payload = {
             "step": self.state.step,
+            "finished": self.state.step >= self.config.total_steps,
             "mid_episode": mid_episode,
             "agent": agent.state_dict(),
             "optimizers": {name: opt.state_dict() for name, opt in self._optimizers().items()},
@@ -237,10 +239,16 @@ class Trainer:
             self.agent.noise.load_state_dict(payload["noise"])
         self.buffer.load_state_dict(payload["buffer"])
         self.state = LoopState(**payload["loop"])
-        if payload.get("mid_episode") and self.config.total_steps > self.state.step:
-            warnings.warn(f"{self.run_dir} ended mid-episode at step {self.state.step}; the extension starts a "
-                          "fresh episode, so its rows from here on differ from those of a run trained to "
-                          f"{self.config.total_steps} steps at once", stacklevel=2)
+        step = self.state.step
+        if payload.get("finished") and self.config.total_steps > step:
+            reasons = ((["it ended mid-episode, and the extension starts a fresh episode"]
+                        if payload.get("mid_episode") else [])
+                       + (["its last progress row, off the eval_every grid, restarted the averaging window"]
+                          if step % self.config.eval_every else []))
+            if reasons:
+                warnings.warn(f"{self.run_dir} finished at step {step}, and {' and '.join(reasons)}: its rows "
+                              f"from here on differ from those of a run trained to {self.config.total_steps} "
+                              "steps at once", stacklevel=2)
         torch.set_rng_state(payload["rng"]["torch"])
         if payload["rng"]["cuda"] is not None:
             torch.cuda.set_rng_state_all(payload["rng"]["cuda"])
@@ -380,7 +388,7 @@ class Trainer:
     def _log_row(self) -> None:
         self._update_wall_time()
         st, cfg = self.state, self.config
-        ev = evaluate(self.agent, self.eval_env, cfg.eval_episodes, seed=EVAL_SEED_OFFSET + 1000 * cfg.seed,
+        ev = evaluate(self.agent, self.eval_env, cfg.eval_episodes, seed=cfg.stream_seeds()["eval"],
                       gamma=cfg.gamma)
         n = max(st.window_updates, 1)
         stats = {k: float(v) / n for k, v in st.window_stats.items()}
@@ -440,7 +448,7 @@ def load_committed_actor(run_dir: str | Path, device: str = "cpu"):
     if not (run_dir / "actor.pt").exists():
         raise CheckpointError(f"{run_dir} holds no actor.pt; train it first (it is written when a run pauses or ends)")
     agent = _untrained_agent(run_dir, device)
-    payload = torch.load(run_dir / "actor.pt", map_location=device)
+    payload = torch.load(run_dir / "actor.pt", map_location="cpu")
     agent.actor.load_state_dict(payload["actor"])
     return agent, int(payload["step"])
 
@@ -450,7 +458,7 @@ def load_agent(run_dir: str | Path, device: str = "cpu"):
     run_dir = Path(run_dir)
     if (run_dir / "checkpoint.pt").exists():
         agent = _untrained_agent(run_dir, device)
-        agent.load_state_dict(torch.load(run_dir / "checkpoint.pt", map_location=device, weights_only=False)["agent"])
+        agent.load_state_dict(torch.load(run_dir / "checkpoint.pt", map_location="cpu", weights_only=False)["agent"])
         return agent
     if (run_dir / "actor.pt").exists():
         return load_committed_actor(run_dir, device)[0]

@@ -169,7 +169,8 @@ def test_algo_name_must_match_its_critics(algo, n, fits):
     if fits:
         assert make_config(algo, "Pendulum-v1", "quick", n_critics=n).n_critics == n
     else:
-        with pytest.raises(ConfigError, match=f"n_critics={n} does not fit algo='{algo}'.*use algo='twin-ddpg'"):
+        fix = {"ddpg": "n_critics=1, or algo='twin-ddpg'", "twin-ddpg": "n_critics=2, or algo='ddpg'"}[algo]
+        with pytest.raises(ConfigError, match=f"n_critics={n} does not fit algo='{algo}'; use {fix}"):
             make_config(algo, "Pendulum-v1", "quick", n_critics=n)
 
 

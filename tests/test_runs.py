@@ -63,7 +63,9 @@ def test_extending_a_finished_run_matches_a_longer_run(tmp_path):
     cfg = make_config("sac", "Pendulum-v1", "quick", **SMALL)
     train(cfg, run_dir=tmp_path / "full")
     train(cfg.replace(total_steps=2000), run_dir=tmp_path / "part")
-    train(cfg, run_dir=tmp_path / "part", resume=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an episode end on the eval_every grid: nothing to warn about
+        train(cfg, run_dir=tmp_path / "part", resume=True)
     assert progress(tmp_path / "part").equals(progress(tmp_path / "full"))
 
 
@@ -153,13 +155,17 @@ def test_nan_weights_are_never_checkpointed(tmp_path, monkeypatch):
                        r"critic\.weights\.0 became NaN/Inf at step 1600; .*step 1200")
 
 
-def test_extending_a_run_that_ended_mid_episode_warns(tmp_path):
-    """Pendulum's episodes last 200 steps, so a 2100-step run ends mid-episode."""
-    cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 2100})
+@pytest.mark.parametrize("steps,reasons", [
+    (2100, ["ended mid-episode", "off the eval_every grid"]),  # Pendulum's episodes last 200 steps
+    (2200, ["off the eval_every grid"]),                       # an episode end; eval_every is 500
+])
+def test_extending_a_run_that_cannot_continue_exactly_warns(tmp_path, steps, reasons):
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": steps})
     train(cfg, run_dir=tmp_path)
-    assert torch.load(tmp_path / "checkpoint.pt", weights_only=False)["mid_episode"]
-    with pytest.warns(UserWarning, match="ended mid-episode at step 2100; the extension starts a fresh episode"):
+    with pytest.warns(UserWarning, match=f"finished at step {steps}") as caught:
         train(cfg.replace(total_steps=2500), run_dir=tmp_path, resume=True)
+    message = str(caught[0].message)
+    assert all(r in message for r in reasons) and ("mid-episode" in message) == ("ended mid-episode" in reasons)
     # resuming the finished run without extending it is silent
     with warnings.catch_warnings():
         warnings.simplefilter("error")
