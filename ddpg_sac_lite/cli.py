@@ -52,8 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "the committed set is results/walker2d-v4-bf16, with --set precision=bf16)")
     rp.add_argument("--env", default="Walker2d-v4", help="gymnasium environment id (default Walker2d-v4)")
     rp.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS, help="default: all three")
-    rp.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4],
-                    help="default: 0 1 2 3 4, the seeds of the committed set")
+    rp.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4, 5],
+                    help="default: 0 1 2 3 4 5, the seeds of the committed set")
     rp.add_argument("--steps", type=int, default=1_000_000, help="steps per run (default 1000000)")
     rp.add_argument("--jobs", type=int, default=2, help="runs in parallel, one thread each")
     rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
