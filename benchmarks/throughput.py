@@ -7,7 +7,7 @@ GFLOP/s against a measured matmul peak and the fixed cost of one update (its tim
 products cost almost nothing), and writes the rows to a CSV (--out).
 
     pip install -r requirements-bench.txt
-    python benchmarks/throughput.py [--reps 5] [--updates 300] [--threads 1 2] [--precision fp32 bf16]
+    python benchmarks/throughput.py [--reps 5] [--updates 300] [--threads 1 2] [--precision fp32 bf16 bf32]
 
 The peers: SAC <-> SB3 SAC with a fixed entropy coefficient 0.5; DDPG <-> SB3 DDPG; twin DDPG <-> SB3 DDPG with
 n_critics=2 (SB3's DDPG is its TD3 with policy_delay=1 and no target smoothing, so it does the same work).
@@ -15,6 +15,7 @@ n_critics=2 (SB3's DDPG is its TD3 with policy_delay=1 and no target smoothing, 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import statistics
 import time
@@ -26,6 +27,7 @@ import pandas as pd
 import torch
 
 from ddpg_sac_lite import make_config, make_env
+from ddpg_sac_lite.agent import bf16_matmul_inputs
 from ddpg_sac_lite.buffer import ReplayBuffer
 from ddpg_sac_lite.train import git_commit, machine_info, make_agent
 
@@ -102,17 +104,20 @@ def timed(run, n: int) -> float:
     return n / (time.perf_counter() - start)
 
 
-def matmul_peak(dtype=torch.float32) -> float:
-    """GFLOP/s of the largest layer's forward matmul shape (256 x 300 x 400), median of 5."""
+def matmul_peak(precision: str = "fp32") -> float:
+    """GFLOP/s of the largest layer's forward matmul shape (256 x 300 x 400) in that precision, median of 5:
+    fp32, bf16 tensors, or fp32 tensors under oneDNN's bf16 inputs (bf32)."""
+    dtype = torch.bfloat16 if precision == "bf16" else torch.float32
     a, b = torch.randn(256, 300, dtype=dtype), torch.randn(300, 400, dtype=dtype)
-    for _ in range(20):
-        a @ b
-    rates = []
-    for _ in range(5):
-        start = time.perf_counter()
-        for _ in range(200):
+    with bf16_matmul_inputs() if precision == "bf32" else contextlib.nullcontext():
+        for _ in range(20):
             a @ b
-        rates.append(2 * 256 * 300 * 400 * 200 / (time.perf_counter() - start) / 1e9)
+        rates = []
+        for _ in range(5):
+            start = time.perf_counter()
+            for _ in range(200):
+                a @ b
+            rates.append(2 * 256 * 300 * 400 * 200 / (time.perf_counter() - start) / 1e9)
     return statistics.median(rates)
 
 
@@ -128,7 +133,7 @@ def main() -> None:
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--updates", type=int, default=300)
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    p.add_argument("--precision", nargs="+", default=["fp32", "bf16"])
+    p.add_argument("--precision", nargs="+", default=["fp32", "bf16", "bf32"], choices=["fp32", "bf16", "bf32"])
     p.add_argument("--algos", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
     p.add_argument("--out", default=str(Path(__file__).with_suffix(".csv")),
                    help="where to write the rows (default: benchmarks/throughput.csv, the committed result)")
@@ -140,9 +145,8 @@ def main() -> None:
     rows = []
     for threads in args.threads:
         torch.set_num_threads(threads)
-        peak = matmul_peak()
-        peak_bf16 = matmul_peak(torch.bfloat16)
-        print(f"\n{threads} thread(s): matmul peak fp32 {peak:.0f} GFLOP/s, bf16 {peak_bf16:.0f} GFLOP/s")
+        peaks = {prec: matmul_peak(prec) for prec in args.precision}
+        print(f"\n{threads} thread(s): matmul peak " + ", ".join(f"{k} {v:.0f}" for k, v in peaks.items()) + " GFLOP/s")
         for algo in args.algos:
             # each implementation at batch 256, the work measured, and at batch FIXED_BATCH, where the matrix
             # products are nearly free: what is left there is the fixed cost of an update (dispatch, autograd,
@@ -161,7 +165,7 @@ def main() -> None:
             for prec in args.precision:
                 row = {"threads": threads, "algo": algo, "precision": prec, "ours": med[prec], "sb3": med["sb3"],
                        "ratio": med[prec] / med["sb3"], "gflops": gflop * med[prec],
-                       "peak": peak if prec == "fp32" else peak_bf16, "gflop_per_update": gflop,
+                       "peak": peaks[prec], "gflop_per_update": gflop,
                        "fixed_batch": FIXED_BATCH, "fixed_ms": 1e3 / med[f"{prec}_fixed"],
                        "sb3_fixed_ms": 1e3 / med["sb3_fixed"]}
                 rows.append(row)

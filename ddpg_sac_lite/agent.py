@@ -18,6 +18,18 @@ from .losses import bellman_loss, soft_update
 from .networks import CriticEnsemble, frozen
 
 
+@contextlib.contextmanager
+def bf16_matmul_inputs():
+    """oneDNN's bf32 mode for the fp32 matrix products run inside the block."""
+    flags = torch.backends.mkldnn.matmul
+    before = flags.fp32_precision
+    flags.fp32_precision = "bf16"
+    try:
+        yield
+    finally:
+        flags.fp32_precision = before
+
+
 class OffPolicyAgent(torch.nn.Module):
     critic_loss_scale = 1.0
     """Eq. (2) is a plain mean square; SAC's eq. (7) halves it."""
@@ -65,29 +77,40 @@ class OffPolicyAgent(torch.nn.Module):
 
     # ---- the shared update ----
     def autocast(self):
+        """precision='bf16': the forward passes run under bf16 autocast."""
         if self.config.precision != "bf16":
             return contextlib.nullcontext()
         device = next(self.parameters()).device
         return torch.autocast(device_type=device.type, dtype=torch.bfloat16)
+
+    def matmul_precision(self):
+        """precision='bf32': every fp32 matrix product of the update, forward and
+        backward, takes bf16-rounded inputs and accumulates in fp32 (oneDNN, AMX on
+        the CPU); every other number stays fp32. Restored afterwards: nothing outside
+        the update, such as acting or evaluation, changes."""
+        if self.config.precision != "bf32":
+            return contextlib.nullcontext()
+        return bf16_matmul_inputs()
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         """One gradient step of critics and actor and one soft update.
 
         Returns detached tensors, so that the update needs no host sync.
         """
-        # critics: regress onto the target, eq. (2) for DDPG, eq. (9)-(10) for SAC
-        with self.autocast():
-            with torch.no_grad():
-                y = self.td_target(batch)
-            q = self.critic(batch.obs, batch.action)
-            critic_loss = self.critic_loss_scale * bellman_loss(q, y)
-        self._step(self.critic_optimizer, critic_loss)
+        with self.matmul_precision():
+            # critics: regress onto the target, eq. (2) for DDPG, eq. (9)-(10) for SAC
+            with self.autocast():
+                with torch.no_grad():
+                    y = self.td_target(batch)
+                q = self.critic(batch.obs, batch.action)
+                critic_loss = self.critic_loss_scale * bellman_loss(q, y)
+            self._step(self.critic_optimizer, critic_loss)
 
-        # actor: climb the frozen critics, eq. (4) for DDPG, eq. (13) for SAC
-        with self.autocast(), frozen(self.critic):
-            actor_loss, info = self.actor_loss(batch.obs)
-        self._step(self.actor_optimizer, actor_loss)
-        self.after_actor_step(info)
+            # actor: climb the frozen critics, eq. (4) for DDPG, eq. (13) for SAC
+            with self.autocast(), frozen(self.critic):
+                actor_loss, info = self.actor_loss(batch.obs)
+            self._step(self.actor_optimizer, actor_loss)
+            self.after_actor_step(info)
 
         for target, online in self.target_pairs():  # targets follow, eq. (5)
             soft_update(target, online, self.config.tau)

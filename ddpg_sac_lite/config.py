@@ -78,7 +78,9 @@ class Config:
     log_std_max: float = 10.0
     """Upper clamp of the SAC policy's log sigma (appendix A)."""
     precision: str = "fp32"
-    """'fp32', or 'bf16' to run network matmuls under CPU/CUDA autocast in bfloat16."""
+    """'fp32'; 'bf16' to run the update's forward passes under CPU/CUDA autocast in bfloat16; or 'bf32' (CPU
+    only) to keep every tensor fp32 and let oneDNN compute the update's matrix products from bf16-rounded inputs
+    with fp32 accumulation."""
     device: str = "cpu"
     """'cpu', 'cuda' or 'auto' (cuda when available)."""
     threads: int = 1
@@ -170,7 +172,11 @@ class Config:
              f"autotune_alpha learns log(alpha), so it needs a positive initial alpha, not alpha={self.alpha}"),
             (self.log_std_min < self.log_std_max,
              f"log_std_min={self.log_std_min} must be below log_std_max={self.log_std_max}"),
-            (self.precision in ("fp32", "bf16"), f"precision={self.precision!r}: choose 'fp32' or 'bf16'"),
+            (self.precision in ("fp32", "bf16", "bf32"),
+             f"precision={self.precision!r}: choose 'fp32', 'bf16' or 'bf32'"),
+            (self.precision != "bf32" or self.device == "cpu",
+             f"precision='bf32' is oneDNN's mode for CPU matrix products, so it needs device='cpu', not "
+             f"device={self.device!r}; on a GPU choose precision='bf16'"),
             (self.device in ("cpu", "cuda", "auto"), f"device={self.device!r}: choose 'cpu', 'cuda' or 'auto'"),
             at_least("threads", 1),
         ]

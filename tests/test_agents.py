@@ -162,6 +162,40 @@ def test_bf16_update_keeps_values_losses_and_statistics_in_fp32(algo):
     assert q.dtype == torch.float32 and torch.allclose(q, exact, atol=0.1) and not torch.equal(q, exact)
 
 
+@pytest.mark.parametrize("algo", ["ddpg", "twin-ddpg", "sac"])
+def test_bf32_rounds_the_update_matmuls_forward_and_backward_and_nothing_else(algo):
+    """precision='bf32' switches oneDNN's fp32 matrix products to bf16 inputs for the update alone."""
+    flags = torch.backends.mkldnn.matmul
+    outside = flags.fp32_precision
+    a, b = torch.randn(64, 64), torch.randn(64, 64)
+    exact = a @ b
+    agents = {}
+    for precision in ["fp32", "bf32"]:
+        torch.manual_seed(0)
+        agents[precision] = make_agent(make_config(algo, "Pendulum-v1", "quick", precision=precision), 3, 1)
+    seen = []
+    agents["bf32"].critic.weights[0].register_hook(lambda grad: seen.append(flags.fp32_precision))
+    batch = filled_buffer().sample(64)
+    stats = {p: a.update(batch) for p, a in agents.items()}
+    assert seen == ["bf16"], "the critic's backward ran without bf16 matmul inputs"
+    assert flags.fp32_precision == outside, "the update left the process-wide setting changed"
+    # a matrix product after the update is the exact fp32 one it was before
+    assert torch.equal(a @ b, exact)
+    if torch.ops.mkldnn._is_mkldnn_bf16_supported():
+        # same weights and batch: bf16 rounding moves the losses a little, never by much
+        loss = {p: s["critic_loss"] for p, s in stats.items()}
+        assert not torch.equal(loss["bf32"], loss["fp32"])
+        assert torch.allclose(loss["bf32"], loss["fp32"], rtol=0.05), loss
+
+
+def test_bf32_is_for_the_cpu():
+    with pytest.raises(ConfigError, match="precision='bf32' is oneDNN's mode for CPU matrix products, so it needs "
+                                          "device='cpu', not device='cuda'; on a GPU choose precision='bf16'"):
+        make_config("sac", precision="bf32", device="cuda")
+    with pytest.raises(ConfigError, match="precision='fp16': choose 'fp32', 'bf16' or 'bf32'"):
+        make_config("sac", precision="fp16")
+
+
 @pytest.mark.parametrize("algo,n,fits", [("ddpg", 1, True), ("ddpg", 2, False), ("twin-ddpg", 1, False),
                                          ("twin-ddpg", 3, True), ("sac", 1, True)])
 def test_algo_name_must_match_its_critics(algo, n, fits):

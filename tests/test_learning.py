@@ -20,3 +20,10 @@ def test_learns_pendulum(algo):
     final = history["test_return"].iloc[-1]
     assert final > -400, f"{algo}: final test return {final:.0f} (random policy about -1200)"
     assert final > random_policy_return("Pendulum-v1") + 600
+
+
+def test_learns_pendulum_with_bf16_matmul_inputs():
+    """precision='bf32' (bf16-rounded matmul inputs, all else fp32) learns as the fp32 run does."""
+    _, history = train(make_config("sac", "Pendulum-v1", "quick", total_steps=6000, seed=0, precision="bf32"))
+    final = history["test_return"].iloc[-1]
+    assert final > -400, f"sac bf32: final test return {final:.0f} (random policy about -1200)"
