@@ -141,6 +141,21 @@ def compare(base: dict[str, list[pd.DataFrame]], other: dict[str, list[pd.DataFr
     return pd.DataFrame(rows).set_index("algo")
 
 
+def compare_to(base: str, sets: dict[str, dict[str, list[pd.DataFrame]]]) -> pd.DataFrame:
+    """compare() of every other set against sets[base], stacked with index (algo, set) and the columns named after
+    base (e.g. fp32_final_test, final_test, minus_fp32); every comparison is at the last step all the sets have
+    reached, so that one table compares one stage of training."""
+    named = {name: runs for name, runs in sets.items() if name != base}
+    algos = [a for a in ORDER if all(len(s.get(a, [])) >= 2 for s in sets.values())]
+    if not named or not algos:
+        return pd.DataFrame()
+    until = min(common_step({a: s[a] for a in algos}) for s in sets.values())
+    tables = {name: compare(sets[base], runs, until) for name, runs in named.items()}
+    table = pd.concat(tables, names=["set"]).swaplevel().loc[algos]
+    return table.rename(columns={"base_final_test": f"{base}_final_test", "other_final_test": "final_test",
+                                 "other_minus_base": f"minus_{base}"})
+
+
 def entropy_bonus(history: pd.DataFrame, gamma: float = 0.99) -> pd.Series:
     """What a soft critic (SAC) counts beyond rewards, per progress row: the discounted future entropy bonuses,
     sum_{t>=1} gamma^t alpha H = gamma alpha H / (1 - gamma) with the logged alpha and entropy H. 0 for DDPG."""

@@ -9,7 +9,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_readme_performance_table_is_throughput_csv():
     bench = pd.read_csv(ROOT / "benchmarks" / "throughput.csv")
-    rows = re.findall(r"^\| (\d) \| ([a-z0-9-]+) \| (fp32|bf16) \| (\d+) \| (\d+) \| ([0-9.]+)x \|$",
+    rows = re.findall(r"^\| (\d) \| ([a-z0-9-]+) \| (fp32|bf16|bf32) \| (\d+) \| (\d+) \| ([0-9.]+)x \|$",
                       (ROOT / "README.md").read_text(), flags=re.M)
     assert len(rows) == len(bench), "README's table and benchmarks/throughput.csv have different rows"
     for (threads, algo, precision, ours, sb3, ratio), (_, row) in zip(rows, bench.iterrows()):
@@ -17,21 +17,22 @@ def test_readme_performance_table_is_throughput_csv():
         assert (int(ours), int(sb3), float(ratio)) == (round(row["ours"]), round(row["sb3"]), round(row["ratio"], 2))
 
 
-def test_results_bf16_walker2d_table_is_its_csv():
-    table = pd.read_csv(ROOT / "benchmarks" / "bf16_walker2d.csv")
+def test_results_precision_walker2d_table_is_its_csv():
+    table = pd.read_csv(ROOT / "benchmarks" / "precision_walker2d.csv")
     text = (ROOT / "benchmarks" / "RESULTS.md").read_text()
+    assert len(table) > 0
     for _, row in table.iterrows():
-        numbers = [row[c] for c in ["fp32_final_test", "bf16_final_test", "bf16_minus_fp32", "diff_lo", "diff_hi"]]
-        line = " +".join(re.escape(str(x)) for x in [row["algo"], row["step"], row["seeds"]]
+        numbers = [row[c] for c in ["fp32_final_test", "final_test", "minus_fp32", "diff_lo", "diff_hi"]]
+        line = " +".join(re.escape(str(x)) for x in [row["algo"], row["set"], row["step"], row["seeds"]]
                          + [f"{x:.1f}" for x in numbers])
-        assert re.search(rf"^{line} ", text, flags=re.M), f"RESULTS.md lacks the bf16_walker2d.csv row: {line}"
+        assert re.search(rf"^{line} ", text, flags=re.M), f"RESULTS.md lacks the precision_walker2d.csv row: {line}"
 
 
 def test_readme_performance_summary_is_throughput_csv():
     """The ranges and the 2x budget that README's performance section quotes, recomputed from the CSV."""
     bench = pd.read_csv(ROOT / "benchmarks" / "throughput.csv")
     text = " ".join((ROOT / "README.md").read_text().split())  # one line: the quotes span line breaks
-    for precision in ["fp32", "bf16"]:
+    for precision in bench["precision"].unique():
         ratio = bench.loc[bench["precision"] == precision, "ratio"]
         assert f"{ratio.min():.2f}-{ratio.max():.2f}x faster" in text, precision
     one = bench[(bench["threads"] == 1) & (bench["precision"] == "fp32")]
