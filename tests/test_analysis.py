@@ -32,6 +32,20 @@ def test_compare_stops_at_the_step_every_run_reached():
     assert analysis.compare({"ddpg": runs(1.0)}, {"ddpg": runs(1.0, seeds=1)}).empty  # one run: no spread
 
 
+def test_compare_to_stacks_every_set_against_the_base_at_one_step():
+    sets = {"fp32": {"ddpg": runs(100.0), "sac": runs(300.0)},
+            "bf16": {"ddpg": runs(100.0, seed=1), "sac": runs(400.0, seed=2)},
+            "bf32": {"ddpg": runs(100.0, seed=3, steps=4), "sac": runs(300.0, seed=4)}}
+    table = analysis.compare_to("fp32", sets)
+    assert list(table.index) == [("ddpg", "bf16"), ("ddpg", "bf32"), ("sac", "bf16"), ("sac", "bf32")]
+    # one stage of training for all: the step the shortest run of any set reached
+    assert (table["step"] == 4000).all()
+    alone = analysis.compare(sets["fp32"], sets["bf16"], until=4000)
+    assert table.xs("bf16", level="set")["minus_fp32"].equals(alone["other_minus_base"])
+    assert {"fp32_final_test", "final_test", "minus_fp32"} <= set(table.columns)
+    assert analysis.compare_to("fp32", {"fp32": sets["fp32"]}).empty  # nothing to compare with
+
+
 def test_difference_ci_is_welchs_interval():
     x = np.array([1.0, 2.0, 3.0])
     diff, lo, hi = stats.difference_ci(x, x + 5.0)
