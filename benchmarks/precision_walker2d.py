@@ -1,8 +1,8 @@
 """Do the lower-precision paths change learning on Walker2d-v4? The committed fp32 runs against the same runs in
 bf16 (autocast) and in bf32 (fp32 with bf16 matmul inputs).
 
-All sets are `reproduce` runs of the paper preset, differing only in `precision`; they are compared on the seeds
-every set has (0-2; the bf16 set has more):
+All sets are `reproduce` runs of the paper preset, differing only in `precision`; each is compared with fp32 on the
+seeds both have (0-2; the bf16 set has more):
 
     python -m ddpg_sac_lite reproduce --out results/walker2d-v4-bf16 --seeds 0 1 2 --every 100000 \\
         --pause-at 300000 --set precision=bf16
@@ -10,7 +10,7 @@ every set has (0-2; the bf16 set has more):
         --every 100000 --set precision=bf32
     python benchmarks/precision_walker2d.py   # writes benchmarks/precision_walker2d.csv and .png
 
-Compared at the last step every run of every set has reached: the final test return (mean of the last 5
+Each set is compared with fp32 at the last step every run of both has reached: the final test return (mean of the last 5
 evaluations per seed) and Welch's 95% t interval of the difference to fp32 of the seed means. Speed is not
 compared here: the sets ran at different times, beside different loads; benchmarks/throughput.py measures it.
 """
@@ -32,19 +32,19 @@ def main() -> pd.DataFrame:
     roots = analysis.sets_by(HERE.parent / "results" / "walker2d-v4*", "precision")
     if "fp32" not in roots or len(roots) < 2:
         raise SystemExit(f"need an fp32 and a lower-precision result set under results/walker2d-v4*, found {roots}")
-    sets = analysis.load_matched(roots)  # the seeds every set has
-    table = analysis.compare_to("fp32", sets)
+    table = analysis.compare_to("fp32", roots)  # each set against fp32, on the seeds both have
     if table.empty:
-        raise SystemExit(f"no algorithm has at least 2 runs in every one of {list(roots.values())}")
+        raise SystemExit(f"no algorithm has at least 2 runs both in fp32 and in another of {list(roots.values())}")
+    sets = {p: analysis.load_matched({"fp32": roots["fp32"], p: roots[p]})[p] for p in roots}
     table.to_csv(HERE / "precision_walker2d.csv")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(table.round(1).to_string())
-    step, algos = int(table["step"].iloc[0]), list(dict.fromkeys(table.index.get_level_values("algo")))
+    step, algos = int(table["step"].max()), list(dict.fromkeys(table.index.get_level_values("algo")))
 
     fig, axes = plt.subplots(1, len(algos), figsize=(5 * len(algos), 3.6), squeeze=False)
     for ax, algo in zip(axes[0], algos):
-        plot_curves(ax, {f"{algo} {p}": [h[h["step"] <= step] for h in s[algo]] for p, s in sets.items()},
-                    "test_return", ylabel="test return")
+        plot_curves(ax, {f"{algo} {p}": [h[h["step"] <= step] for h in s[algo]]
+                         for p, s in sets.items() if s.get(algo)}, "test_return", ylabel="test return")
         ax.set_title(f"{algo}, Walker2d-v4")
         ax.legend(fontsize=8)
     fig.tight_layout()

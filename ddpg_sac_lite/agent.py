@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import warnings
 
 import torch
 
@@ -18,9 +19,19 @@ from .losses import bellman_loss, soft_update
 from .networks import CriticEnsemble, frozen
 
 
+def has_amx() -> bool:
+    """Whether this CPU has AMX tiles: oneDNN rounds to bf16 in its bf32 mode only there,
+    and computes plain fp32 products on other CPUs."""
+    return bool(getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)())
+
+
 @contextlib.contextmanager
 def bf16_matmul_inputs():
-    """oneDNN's bf32 mode for the fp32 matrix products run inside the block."""
+    """oneDNN's bf32 mode for the fp32 matrix products run inside the block.
+
+    The setting belongs to the process: not for threads that multiply matrices at the
+    same time, nor for torch.compile, which refuses it. PyTorch leaves very small
+    products (m n k up to 4096) to its own fp32 kernel."""
     flags = torch.backends.mkldnn.matmul
     before = flags.fp32_precision
     flags.fp32_precision = "bf16"
@@ -47,6 +58,9 @@ class OffPolicyAgent(torch.nn.Module):
                                           config.actor_weight_decay)
         self.critic_optimizer = self._adam(self.critic.parameters(), config.critic_lr,
                                            config.critic_weight_decay)
+        if config.precision == "bf32" and not has_amx():
+            warnings.warn("precision='bf32' rounds matrix inputs to bf16 only on CPUs with AMX;"
+                          " this CPU has none, so the updates run in plain fp32")
 
     @staticmethod
     def _adam(params, lr: float, weight_decay: float) -> torch.optim.Adam:

@@ -141,17 +141,22 @@ def compare(base: dict[str, list[pd.DataFrame]], other: dict[str, list[pd.DataFr
     return pd.DataFrame(rows).set_index("algo")
 
 
-def compare_to(base: str, sets: dict[str, dict[str, list[pd.DataFrame]]]) -> pd.DataFrame:
-    """compare() of every other set against sets[base], stacked with index (algo, set) and the columns named after
-    base (e.g. fp32_final_test, final_test, minus_fp32); every comparison is at the last step all the sets have
-    reached, so that one table compares one stage of training."""
-    named = {name: runs for name, runs in sets.items() if name != base}
-    algos = [a for a in ORDER if all(len(s.get(a, [])) >= 2 for s in sets.values())]
-    if not named or not algos:
+def compare_to(base: str, roots: dict[str, str | Path]) -> pd.DataFrame:
+    """compare() of every other result set against roots[base], stacked with index (algo, set) and the columns named
+    after base (e.g. fp32_final_test, final_test, minus_fp32).
+
+    Each set is matched with the base alone (the seeds both have) and compared at the last step both have reached,
+    so that adding a third set, or one still training, changes no other set's row."""
+    tables = {}
+    for name in [n for n in roots if n != base]:
+        matched = load_matched({base: roots[base], name: roots[name]})
+        tables[name] = compare(matched[base], matched[name])
+    tables = {name: t for name, t in tables.items() if not t.empty}
+    if not tables:
         return pd.DataFrame()
-    until = min(common_step({a: s[a] for a in algos}) for s in sets.values())
-    tables = {name: compare(sets[base], runs, until) for name, runs in named.items()}
-    table = pd.concat(tables, names=["set"]).swaplevel().loc[algos]
+    table = pd.concat(tables, names=["set"]).swaplevel()
+    algos = [a for a in ORDER if a in table.index.get_level_values("algo")]
+    table = pd.concat([table.xs(a, level="algo", drop_level=False) for a in algos])
     return table.rename(columns={"base_final_test": f"{base}_final_test", "other_final_test": "final_test",
                                  "other_minus_base": f"minus_{base}"})
 

@@ -174,10 +174,10 @@ class Config:
              f"log_std_min={self.log_std_min} must be below log_std_max={self.log_std_max}"),
             (self.precision in ("fp32", "bf16", "bf32"),
              f"precision={self.precision!r}: choose 'fp32', 'bf16' or 'bf32'"),
+            (self.device in ("cpu", "cuda", "auto"), f"device={self.device!r}: choose 'cpu', 'cuda' or 'auto'"),
             (self.precision != "bf32" or self.device == "cpu",
              f"precision='bf32' is oneDNN's mode for CPU matrix products, so it needs device='cpu', not "
              f"device={self.device!r}; on a GPU choose precision='bf16'"),
-            (self.device in ("cpu", "cuda", "auto"), f"device={self.device!r}: choose 'cpu', 'cuda' or 'auto'"),
             at_least("threads", 1),
         ]
         for ok, message in checks:

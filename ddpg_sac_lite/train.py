@@ -28,6 +28,7 @@ import pandas as pd
 import torch
 
 from . import __version__
+from .agent import has_amx
 from .buffer import ReplayBuffer
 from .config import Config, ConfigError
 from .ddpg import DDPG
@@ -72,7 +73,8 @@ def machine_info() -> dict:
         pass
     return {"hostname": platform.node(), "cpu": cpu, "cpu_count": os.cpu_count(), "platform": platform.platform(),
             "python": platform.python_version(), "torch": torch.__version__,
-            "cuda": torch.cuda.get_device_name(0) if torch.cuda.is_available() else None}
+            "cuda": torch.cuda.get_device_name(0) if torch.cuda.is_available() else None,
+            "amx": has_amx()}  # whether precision='bf32' rounds anything here
 
 
 def git_commit() -> str | None:

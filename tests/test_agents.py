@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from ddpg_sac_lite import ConfigError, EnvError, make_config, make_env
+from ddpg_sac_lite.agent import has_amx
 from ddpg_sac_lite.buffer import ReplayBuffer
 from ddpg_sac_lite.envs import ActionScaler
 from ddpg_sac_lite.train import Trainer, make_agent
@@ -167,25 +168,47 @@ def test_bf32_rounds_the_update_matmuls_forward_and_backward_and_nothing_else(al
     """precision='bf32' switches oneDNN's fp32 matrix products to bf16 inputs for the update alone."""
     flags = torch.backends.mkldnn.matmul
     outside = flags.fp32_precision
-    a, b = torch.randn(64, 64), torch.randn(64, 64)
-    exact = a @ b
+    x, w = torch.randn(64, 64), torch.randn(64, 64)
+    exact = x @ w
     agents = {}
     for precision in ["fp32", "bf32"]:
         torch.manual_seed(0)
         agents[precision] = make_agent(make_config(algo, "Pendulum-v1", "quick", precision=precision), 3, 1)
-    seen = []
-    agents["bf32"].critic.weights[0].register_hook(lambda grad: seen.append(flags.fp32_precision))
+    seen = {name: [] for name in agents}
+    for name, agent in agents.items():
+        # during the critic step's backward and the actor step's backward
+        agent.critic.weights[0].register_hook(lambda grad, name=name: seen[name].append(flags.fp32_precision))
+        next(agent.actor.parameters()).register_hook(lambda grad, name=name: seen[name].append(flags.fp32_precision))
     batch = filled_buffer().sample(64)
-    stats = {p: a.update(batch) for p, a in agents.items()}
-    assert seen == ["bf16"], "the critic's backward ran without bf16 matmul inputs"
+    stats = {name: agent.update(batch) for name, agent in agents.items()}
+    assert seen == {"fp32": [outside, outside], "bf32": ["bf16", "bf16"]}, seen
     assert flags.fp32_precision == outside, "the update left the process-wide setting changed"
-    # a matrix product after the update is the exact fp32 one it was before
-    assert torch.equal(a @ b, exact)
-    if torch.ops.mkldnn._is_mkldnn_bf16_supported():
-        # same weights and batch: bf16 rounding moves the losses a little, never by much
-        loss = {p: s["critic_loss"] for p, s in stats.items()}
-        assert not torch.equal(loss["bf32"], loss["fp32"])
-        assert torch.allclose(loss["bf32"], loss["fp32"], rtol=0.05), loss
+    assert all(v.dtype == torch.float32 for v in stats["bf32"].values())
+    assert all(p.dtype == torch.float32 for p in agents["bf32"].parameters())
+    # a matrix product after the update is the plain fp32 one it was before
+    assert torch.equal(x @ w, exact)
+    if has_amx():
+        # same weights and batch: the bf16 rounding of the inputs moves the loss by far more than the order
+        # of fp32 sums would (about 1e-7 relative), and by far less than learning does
+        loss = {name: s["critic_loss"] for name, s in stats.items()}
+        assert 1e-5 < abs(loss["bf32"] / loss["fp32"] - 1) < 0.05, loss
+
+
+def test_bf32_restores_the_setting_when_the_update_fails():
+    flags = torch.backends.mkldnn.matmul
+    outside = flags.fp32_precision
+    agent = make_agent(make_config("sac", "Pendulum-v1", "quick", precision="bf32"), 3, 1)
+    wrong = filled_buffer(obs_dim=4).sample(8)  # observations of the wrong size
+    with pytest.raises(RuntimeError):
+        agent.update(wrong)
+    assert flags.fp32_precision == outside
+
+
+def test_bf32_warns_where_it_would_compute_plain_fp32(monkeypatch):
+    import ddpg_sac_lite.agent as agent_module
+    monkeypatch.setattr(agent_module, "has_amx", lambda: False)
+    with pytest.warns(UserWarning, match="only on CPUs with AMX; this CPU has none"):
+        make_agent(make_config("sac", "Pendulum-v1", "quick", precision="bf32"), 3, 1)
 
 
 def test_bf32_is_for_the_cpu():

@@ -32,18 +32,33 @@ def test_compare_stops_at_the_step_every_run_reached():
     assert analysis.compare({"ddpg": runs(1.0)}, {"ddpg": runs(1.0, seeds=1)}).empty  # one run: no spread
 
 
-def test_compare_to_stacks_every_set_against_the_base_at_one_step():
-    sets = {"fp32": {"ddpg": runs(100.0), "sac": runs(300.0)},
-            "bf16": {"ddpg": runs(100.0, seed=1), "sac": runs(400.0, seed=2)},
-            "bf32": {"ddpg": runs(100.0, seed=3, steps=4), "sac": runs(300.0, seed=4)}}
-    table = analysis.compare_to("fp32", sets)
-    assert list(table.index) == [("ddpg", "bf16"), ("ddpg", "bf32"), ("sac", "bf16"), ("sac", "bf32")]
-    # one stage of training for all: the step the shortest run of any set reached
-    assert (table["step"] == 4000).all()
-    alone = analysis.compare(sets["fp32"], sets["bf16"], until=4000)
-    assert table.xs("bf16", level="set")["minus_fp32"].equals(alone["other_minus_base"])
+def write_set(root, groups: dict[str, list[pd.DataFrame]]):
+    """Synthetic runs on disk, laid out as a result set: root/ALGO/seedS/{config.json, progress.csv}."""
+    import json
+    for algo, histories in groups.items():
+        for seed, history in enumerate(histories):
+            d = root / algo / f"seed{seed}"
+            d.mkdir(parents=True)
+            (d / "config.json").write_text(json.dumps({"config": {"algo": algo}}))
+            history.to_csv(d / "progress.csv", index=False)
+    return root
+
+
+def test_compare_to_compares_each_set_with_the_base_alone(tmp_path):
+    roots = {"fp32": write_set(tmp_path / "a", {"ddpg": runs(100.0), "sac": runs(300.0)}),
+             "bf16": write_set(tmp_path / "b", {"ddpg": runs(100.0, seed=1), "sac": runs(400.0, seed=2)}),
+             # shorter, and with one DDPG run only: no DDPG row, and no effect on the bf16 rows
+             "bf32": write_set(tmp_path / "c", {"ddpg": runs(100.0, seeds=1), "sac": runs(300.0, seed=4, steps=4)})}
+    table = analysis.compare_to("fp32", roots)
+    assert list(table.index) == [("ddpg", "bf16"), ("sac", "bf16"), ("sac", "bf32")]
+    assert list(table["step"]) == [10_000, 10_000, 4000]
+    alone = analysis.compare_to("fp32", {k: roots[k] for k in ["fp32", "bf16"]})
+    pd.testing.assert_frame_equal(table.xs("bf16", level="set"), alone.xs("bf16", level="set"))
+    bf16 = table.xs("bf16", level="set")
+    assert not bf16.loc["sac", "interval_holds_0"] and 90 < bf16.loc["sac", "minus_fp32"] < 110
+    assert bf16.loc["ddpg", "interval_holds_0"] and table.loc[("sac", "bf32"), "interval_holds_0"]
     assert {"fp32_final_test", "final_test", "minus_fp32"} <= set(table.columns)
-    assert analysis.compare_to("fp32", {"fp32": sets["fp32"]}).empty  # nothing to compare with
+    assert analysis.compare_to("fp32", {"fp32": roots["fp32"]}).empty  # nothing to compare with
 
 
 def test_difference_ci_is_welchs_interval():

@@ -32,9 +32,15 @@ def test_readme_performance_summary_is_throughput_csv():
     """The ranges and the 2x budget that README's performance section quotes, recomputed from the CSV."""
     bench = pd.read_csv(ROOT / "benchmarks" / "throughput.csv")
     text = " ".join((ROOT / "README.md").read_text().split())  # one line: the quotes span line breaks
+    label = {"fp32": "the fp32 path is", "bf16": "the opt-in bf16 path is", "bf32": "the opt-in bf32 path is"}
     for precision in bench["precision"].unique():
         ratio = bench.loc[bench["precision"] == precision, "ratio"]
-        assert f"{ratio.min():.2f}-{ratio.max():.2f}x faster" in text, precision
+        assert f"{label[precision]} {ratio.min():.2f}-{ratio.max():.2f}x faster" in text, precision
+        if precision != "fp32":
+            fixed = bench.loc[(bench["precision"] == precision) & (bench["threads"] == 1), "fixed_ms"]
+            assert f"{fixed.min():.1f}-{fixed.max():.1f} ms under {precision}" in text, precision
+    bf32 = bench.loc[(bench["precision"] == "bf32") & (bench["threads"] == 1), "ratio"]
+    assert f"({bf32.min():.2f}-{bf32.max():.2f}x at one thread)" in text
     one = bench[(bench["threads"] == 1) & (bench["precision"] == "fp32")]
     assert f"fixed cost of {one['fixed_ms'].min():.1f}-{one['fixed_ms'].max():.1f} ms" in text
     assert f"against SB3's {one['sb3_fixed_ms'].min():.1f}-{one['sb3_fixed_ms'].max():.1f} ms" in text

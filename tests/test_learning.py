@@ -2,11 +2,14 @@
 
 Baseline: a uniformly random policy scores about -1200 on Pendulum-v1 (measured below, not assumed).
 Seen on the 2-core development CPU at 6000 steps, seed 0 (final test return over 5 episodes): DDPG -149.3,
-twin DDPG -150.1, SAC -148.5, in 25-33 s each with other jobs running beside. The pass mark, -400, is far above the random baseline and well below a solved pendulum (-150).
+twin DDPG -150.1, SAC -148.5, in 25-33 s each with other jobs running beside. The pass mark, -400, is far above
+the random baseline and well below a solved pendulum (-150). SAC also runs with precision='bf32' (bf16-rounded
+matmul inputs, on CPUs with AMX) to the same pass mark.
 """
 import pytest
 
 from ddpg_sac_lite import make_config, train
+from ddpg_sac_lite.agent import has_amx
 from ddpg_sac_lite.evaluate import random_policy_return
 
 
@@ -14,16 +17,13 @@ def test_random_baseline_is_poor():
     assert random_policy_return("Pendulum-v1") < -900
 
 
-@pytest.mark.parametrize("algo", ["ddpg", "twin-ddpg", "sac"])
-def test_learns_pendulum(algo):
-    _, history = train(make_config(algo, "Pendulum-v1", "quick", total_steps=6000, seed=0))
+@pytest.mark.parametrize("algo,precision", [("ddpg", "fp32"), ("twin-ddpg", "fp32"), ("sac", "fp32"),
+                                             ("sac", "bf32")])
+def test_learns_pendulum(algo, precision):
+    if precision == "bf32" and not has_amx():
+        pytest.skip("without AMX, bf32 computes plain fp32: the fp32 case covers it")
+    _, history = train(make_config(algo, "Pendulum-v1", "quick", total_steps=6000, seed=0, precision=precision))
     final = history["test_return"].iloc[-1]
-    assert final > -400, f"{algo}: final test return {final:.0f} (random policy about -1200)"
+    assert final > -400, f"{algo} {precision}: final test return {final:.0f} (random policy about -1200)"
     assert final > random_policy_return("Pendulum-v1") + 600
 
-
-def test_learns_pendulum_with_bf16_matmul_inputs():
-    """precision='bf32' (bf16-rounded matmul inputs, all else fp32) learns as the fp32 run does."""
-    _, history = train(make_config("sac", "Pendulum-v1", "quick", total_steps=6000, seed=0, precision="bf32"))
-    final = history["test_return"].iloc[-1]
-    assert final > -400, f"sac bf32: final test return {final:.0f} (random policy about -1200)"
