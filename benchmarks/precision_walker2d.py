@@ -37,7 +37,8 @@ def main() -> pd.DataFrame:
         raise SystemExit(f"no algorithm has at least 2 runs both in fp32 and in another of {list(roots.values())}")
     sets = {p: analysis.load_matched({"fp32": roots["fp32"], p: roots[p]})[p] for p in roots}
     table.to_csv(HERE / "precision_walker2d.csv")
-    with pd.option_context("display.width", 200, "display.max_columns", 20):
+    # every row names its algorithm, so that a row of the printed table can be found by it
+    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.multi_sparse", False):
         print(table.round(1).to_string())
     step, algos = int(table["step"].max()), list(dict.fromkeys(table.index.get_level_values("algo")))
 

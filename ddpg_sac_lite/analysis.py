@@ -15,8 +15,9 @@ ORDER = list(ALGOS)
 RESULTS = "results/walker2d-v4-bf16"
 """The result set the book and the README figure read, relative to the repository root: the paper runs (every
 algorithm, several seeds) to 1M steps, trained with `--set precision=bf16` (the actors' and the critics' hidden
-matmuls in bf16, a cheaper update). The fp32 runs of seeds 0-2 stop at 300k steps in results/walker2d-v4; the
-Performance chapter compares the sets."""
+matmuls in bf16, a cheaper update). The fp32 runs of seeds 0-2 stop at 300k steps in results/walker2d-v4, and so do
+the bf32 runs (bf16-rounded matmul inputs) of seeds 0-2 in results/walker2d-v4-bf32; the Performance chapter
+compares the sets."""
 
 PUBLISHED = pd.DataFrame([
     # source, algorithm, value, what was measured, budget, env version
