@@ -32,10 +32,11 @@ def main() -> pd.DataFrame:
     roots = analysis.sets_by(HERE.parent / "results" / "walker2d-v4*", "precision")
     if "fp32" not in roots or len(roots) < 2:
         raise SystemExit(f"need an fp32 and a lower-precision result set under results/walker2d-v4*, found {roots}")
-    table = analysis.compare_to("fp32", roots)  # each set against fp32, on the seeds both have
+    pairs = analysis.matched_pairs("fp32", roots)  # each set with fp32, on the seeds both have
+    table = analysis.compare_to("fp32", pairs)
     if table.empty:
         raise SystemExit(f"no algorithm has at least 2 runs both in fp32 and in another of {list(roots.values())}")
-    sets = {p: analysis.load_matched({"fp32": roots["fp32"], p: roots[p]})[p] for p in roots}
+    sets = {p: m[p] for p, m in pairs.items()}
     table.to_csv(HERE / "precision_walker2d.csv")
     # every row names its algorithm, so that a row of the printed table can be found by it
     with pd.option_context("display.width", 200, "display.max_columns", 20, "display.multi_sparse", False):

@@ -142,16 +142,18 @@ def compare(base: dict[str, list[pd.DataFrame]], other: dict[str, list[pd.DataFr
     return pd.DataFrame(rows).set_index("algo")
 
 
-def compare_to(base: str, roots: dict[str, str | Path]) -> pd.DataFrame:
-    """compare() of every other result set against roots[base], stacked with index (algo, set) and the columns named
-    after base (e.g. fp32_final_test, final_test, minus_fp32).
+def matched_pairs(base: str, roots: dict[str, str | Path]) -> dict[str, dict[str, dict[str, list[pd.DataFrame]]]]:
+    """{name: load_matched((base, name))} for every result set: each set matched with the base alone, on the seeds
+    both have, so that adding a third set, or one still training, changes no other pair. The base's own entry holds
+    all its runs."""
+    return {name: load_matched({base: roots[base], name: roots[name]}) for name in roots}
 
-    Each set is matched with the base alone (the seeds both have) and compared at the last step both have reached,
-    so that adding a third set, or one still training, changes no other set's row."""
-    tables = {}
-    for name in [n for n in roots if n != base]:
-        matched = load_matched({base: roots[base], name: roots[name]})
-        tables[name] = compare(matched[base], matched[name])
+
+def compare_to(base: str, pairs: dict[str, dict[str, dict[str, list[pd.DataFrame]]]]) -> pd.DataFrame:
+    """compare() of every other set against the base, from matched_pairs(), stacked with index (algo, set) and the
+    columns named after base (e.g. fp32_final_test, final_test, minus_fp32); each pair is compared at the last step
+    both of its sets have reached."""
+    tables = {name: compare(m[base], m[name]) for name, m in pairs.items() if name != base}
     tables = {name: t for name, t in tables.items() if not t.empty}
     if not tables:
         return pd.DataFrame()

@@ -49,16 +49,16 @@ def test_compare_to_compares_each_set_with_the_base_alone(tmp_path):
              "bf16": write_set(tmp_path / "b", {"ddpg": runs(100.0, seed=1), "sac": runs(400.0, seed=2)}),
              # shorter, and with one DDPG run only: no DDPG row, and no effect on the bf16 rows
              "bf32": write_set(tmp_path / "c", {"ddpg": runs(100.0, seeds=1), "sac": runs(300.0, seed=4, steps=4)})}
-    table = analysis.compare_to("fp32", roots)
+    table = analysis.compare_to("fp32", analysis.matched_pairs("fp32", roots))
     assert list(table.index) == [("ddpg", "bf16"), ("sac", "bf16"), ("sac", "bf32")]
     assert list(table["step"]) == [10_000, 10_000, 4000]
-    alone = analysis.compare_to("fp32", {k: roots[k] for k in ["fp32", "bf16"]})
+    alone = analysis.compare_to("fp32", analysis.matched_pairs("fp32", {k: roots[k] for k in ["fp32", "bf16"]}))
     pd.testing.assert_frame_equal(table.xs("bf16", level="set"), alone.xs("bf16", level="set"))
     bf16 = table.xs("bf16", level="set")
     assert not bf16.loc["sac", "interval_holds_0"] and 90 < bf16.loc["sac", "minus_fp32"] < 110
     assert bf16.loc["ddpg", "interval_holds_0"] and table.loc[("sac", "bf32"), "interval_holds_0"]
     assert {"fp32_final_test", "final_test", "minus_fp32"} <= set(table.columns)
-    assert analysis.compare_to("fp32", {"fp32": roots["fp32"]}).empty  # nothing to compare with
+    assert analysis.compare_to("fp32", analysis.matched_pairs("fp32", {"fp32": roots["fp32"]})).empty  # alone
 
 
 def test_difference_ci_is_welchs_interval():
