@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import ctypes
+import pathlib
 import warnings
 
 import torch
@@ -53,23 +55,62 @@ def flushes_denormals() -> bool:
     return _DENORMAL * _ONE == 0.0
 
 
+def _team_calls():
+    """libgomp's GOMP_parallel, which runs a C function once on every thread of an
+    OpenMP team, and the C library's fegetenv and fesetenv; None where torch does not
+    use OpenMP or ctypes cannot reach them."""
+    if "parallel backend: OpenMP" not in torch.__config__.parallel_info():
+        return None
+    bundled = pathlib.Path(torch.__file__).parent / "lib" / "libgomp.so.1"
+    try:  # the OpenMP runtime torch loaded: dlopen returns the copy already loaded
+        openmp = ctypes.CDLL(str(bundled) if bundled.exists() else None)
+        libc = ctypes.CDLL(None)
+        run_on_team = openmp.GOMP_parallel
+        get_env, set_env = libc.fegetenv, libc.fesetenv
+    except (OSError, AttributeError, TypeError):
+        return None
+    pointer, count = ctypes.c_void_p, ctypes.c_uint
+    run_on_team.argtypes = [pointer, pointer, count, count]  # fn, data, threads, flags
+    return run_on_team, get_env, set_env
+
+
+_TEAM_CALLS = _team_calls()
+
+
+def share_fp_environment() -> None:
+    """Give each of torch's intra-op threads this thread's floating-point environment,
+    the denormal flags with it. The environment belongs to each thread, and
+    torch.set_flush_denormal sets the calling one's only. This runs fesetenv once on
+    every thread of an OpenMP team: the same threads that torch's and oneDNN's
+    parallel loops use, which keep it until it is set again."""
+    threads = torch.get_num_threads()
+    if threads == 1 or _TEAM_CALLS is None:
+        return
+    run_on_team, get_env, set_env = _TEAM_CALLS
+    env = ctypes.create_string_buffer(256)  # larger than any platform's fenv_t
+    get_env(env)
+    # fesetenv(&env) on each thread; its int result is dropped
+    run_on_team(ctypes.cast(set_env, ctypes.c_void_p), env, threads, 0)
+
+
 @contextlib.contextmanager
 def denormals_flushed():
-    """Inside the block this thread's CPU reads and writes every denormal float as zero
-    (the DAZ and FTZ bits of x86's MXCSR; elsewhere torch cannot set them, and nothing
-    changes).
+    """Inside the block the CPU reads and writes every denormal float as zero, on this
+    thread and on torch's intra-op threads (the DAZ and FTZ bits of x86's MXCSR;
+    elsewhere torch cannot set them, and nothing changes). Afterwards every one of
+    those threads gets this thread's previous mode back.
 
     On many x86 cores an operation on denormals takes a slow microcode path, and a
     matrix product with denormal weights can take tens of times longer. DDPG's critic
-    weight decay drives the weights of dead ReLU units into that range. The setting
-    belongs to one thread: intra-op threads that already run keep theirs (threads > 1),
-    and threads started inside the block inherit it."""
+    weight decay drives the weights of dead ReLU units into that range."""
     before = flushes_denormals()
     torch.set_flush_denormal(True)
+    share_fp_environment()
     try:
         yield
     finally:
         torch.set_flush_denormal(before)
+        share_fp_environment()
 
 
 class OffPolicyAgent(torch.nn.Module):

@@ -228,6 +228,29 @@ def test_update_flushes_denormals_and_restores_the_mode(algo):
         torch.set_flush_denormal(False)
 
 
+def share_flushed_by_intra_op_threads() -> float:
+    """The share of a product, split over torch's intra-op threads, whose denormal results came out as zero:
+    1.0 when every thread flushes, 0.0 when none does, 0.5 when one of two does."""
+    # a denormal from its bits (1.5e-39): converting a number to float32 on a flushing thread would give 0
+    denormals = torch.full((torch.get_num_threads() * 65536,), 1 << 20, dtype=torch.int32).view(torch.float32)
+    return ((denormals * 1.0) == 0).double().mean().item()
+
+
+def test_update_flushes_denormals_on_every_intra_op_thread():
+    """The flags belong to each thread, so with threads > 1 the worker threads must get them too."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        agent = make_agent(make_config("ddpg", "Pendulum-v1", "quick"), 3, 1)
+        seen = []
+        agent.critic.weights[0].register_hook(lambda grad: seen.append(share_flushed_by_intra_op_threads()))
+        assert share_flushed_by_intra_op_threads() == 0.0
+        agent.update(filled_buffer().sample(64))
+        assert seen == [1.0] and share_flushed_by_intra_op_threads() == 0.0
+    finally:
+        torch.set_num_threads(threads)
+
+
 def dead_units_with_denormal_weights(agent, value: float) -> None:
     """Kill a third of the critics' first hidden units (their ReLU outputs 0 for every input) and set the
     weights leaving them to `value`: the state that L2 weight decay drives such weights into."""
