@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ddpg_sac_lite.analysis import RESULTS, update_time_share
+from ddpg_sac_lite.analysis import RESULTS, logged_hours, update_time_share
 
 root = Path(sys.argv[1] if len(sys.argv) > 1 else RESULTS)
 print(f"{root}:")
@@ -28,8 +28,7 @@ for algo_dir in sorted(p for p in root.iterdir() if p.is_dir()):
     if end < 200_000:  # the first 100k hold the warm-up, whose steps cost almost nothing
         continue
     per100k = float(pd.Series([w[end] - w[end - 100_000] for w in walls]).median())
-    last = min(int(w.index.max()) for w in walls)
-    total = float(pd.Series([w[last] for w in walls]).median())  # every segment's time, summed by the trainer
+    hours, last = logged_hours(histories)
     share = float(pd.Series([update_time_share(h, end - 100_000, end) for h in histories]).median())
     print(f"| {algo_dir.name} | {len(walls)} | {end - 100_000:,}-{end:,} | {per100k:.0f} | {per100k * 10 / 3600:.2f} "
-          f"| {share:.0%} | {total / 3600:.2f} (to {last:,}) |")
+          f"| {share:.0%} | {hours:.2f} (to {last:,}) |")

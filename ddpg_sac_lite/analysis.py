@@ -210,6 +210,14 @@ def update_time_share(history: pd.DataFrame, start: int, end: int) -> float:
     return float(in_update / (rows["wall_time_s"].iloc[-1] - rows["wall_time_s"].iloc[0]))
 
 
+def logged_hours(histories: list[pd.DataFrame]) -> tuple[float, int]:
+    """The median over runs of their logged wall time (wall_time_s, every segment summed by the trainer) up to the
+    last step that all of them reached, in hours, and that step."""
+    last = min(int(h["step"].max()) for h in histories)
+    hours = np.median([h.set_index("step")["wall_time_s"][last] for h in histories]) / 3600
+    return float(hours), last
+
+
 def trend(histories: list[pd.DataFrame], column: str, until: int) -> float:
     """Least-squares slope of the seed-mean of `column` over the second half of training, per 100k steps."""
     steps, values = aligned([h[h["step"] <= until] for h in histories], column)

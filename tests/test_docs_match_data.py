@@ -4,6 +4,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from ddpg_sac_lite import analysis
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -67,8 +69,29 @@ def test_readme_denormals_summary_is_its_csvs():
     one = den[(den["threads"] == 1) & (den["state"] != "fresh")].set_index("algo")["speedup"]
     assert (f"makes a trained DDPG update {one['ddpg']:.2f}x and a trained twin DDPG update "
             f"{one['twin-ddpg']:.2f}x faster") in text
+    two = den[(den["threads"] == 2) & (den["state"] != "fresh")].set_index("algo")["speedup"]
+    assert f"at two threads, {two['ddpg']:.2f}x and {two['twin-ddpg']:.2f}x" in text
     learning = pd.read_csv(ROOT / "benchmarks" / "precision_walker2d.csv")
     flushed = learning[learning["set"] == "fp32 flushed"].set_index("algo")
     for algo, name in [("ddpg", "DDPG"), ("twin-ddpg", "twin DDPG")]:
         r = flushed.loc[algo]
         assert f"{name} {r['minus_fp32']:+.0f} [{r['diff_lo']:.0f}, {r['diff_hi']:.0f}]" in text, algo
+
+
+def test_flush_wall_times_are_the_logged_ones():
+    """README's and RESULTS.md's wall times of the fp32 runs with and without the flush, recomputed from the runs'
+    progress rows."""
+    hours = {}
+    for name in ["walker2d-v4-flush", "walker2d-v4"]:
+        for algo, histories in analysis.load_results(ROOT / "results" / name).items():
+            hours[name, algo], last = analysis.logged_hours(histories)
+            assert last == 300_000, (name, algo, last)  # the texts say "to 300k steps"
+    flushed = {algo: f"{h:.2f}" for (name, algo), h in hours.items() if name == "walker2d-v4-flush"}
+    plain = {algo: f"{h:.2f}" for (name, algo), h in hours.items() if name == "walker2d-v4"}
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (f"took {flushed['ddpg']} h (DDPG) and {flushed['twin-ddpg']} h (twin DDPG) to 300k steps, against "
+            f"{plain['ddpg']} h and {plain['twin-ddpg']} h without it (medians)") in readme
+    assert flushed["sac"] == plain["sac"] and f"SAC took {plain['sac']} h in both sets" in readme
+    results = " ".join((ROOT / "benchmarks" / "RESULTS.md").read_text().split())
+    assert (f"DDPG {plain['ddpg']} h to 300k steps, twin DDPG {plain['twin-ddpg']} h, SAC {plain['sac']} h"
+            in results)
