@@ -59,7 +59,7 @@ def _team_calls():
     """libgomp's GOMP_parallel, which runs a C function once on every thread of an
     OpenMP team, and the C library's fegetenv and fesetenv; None where torch does not
     use OpenMP or ctypes cannot reach them."""
-    if "parallel backend: OpenMP" not in torch.__config__.parallel_info():
+    if not torch.backends.openmp.is_available():
         return None
     bundled = pathlib.Path(torch.__file__).parent / "lib" / "libgomp.so.1"
     try:  # the OpenMP runtime torch loaded: dlopen returns the copy already loaded

@@ -48,7 +48,14 @@ def test_readme_performance_summary_is_throughput_csv():
     assert f"against SB3's {one['sb3_fixed_ms'].min():.1f}-{one['sb3_fixed_ms'].max():.1f} ms" in text
     sac = one.set_index("algo").loc["sac"]
     assert f"leave SAC {1e3 / (2 * sac['sb3']):.1f} ms per update" in text
-    assert f"matmul floor ({1e3 * sac['gflop_per_update'] / sac['peak']:.1f} ms at the measured peak)" in text
+    floor = 1e3 * sac["gflop_per_update"] / sac["peak"]
+    assert f"matmul floor ({floor:.1f} ms at the measured peak)" in text
+    assert f"plus that fixed cost take {floor + sac['fixed_ms']:.1f} ms" in text
+    assert f"measured at {1e3 / sac['ours'] - floor - sac['fixed_ms']:.1f} ms" in text
+    share = one["gflops"] / one["peak"]
+    assert f"run at {share.min():.0%}-{share.max():.0%} of the machine's matmul peak".replace("%-", "-") in text
+    bf32_sac = bench[(bench["threads"] == 1) & (bench["precision"] == "bf32")].set_index("algo").loc["sac"]
+    assert f"falls from {floor:.1f} to {1e3 * bf32_sac['gflop_per_update'] / bf32_sac['peak']:.1f} ms" in text
 
 
 def test_readme_denormals_table_is_its_csv():
