@@ -21,14 +21,14 @@ print("| algorithm | seeds | steps used | seconds per 100k steps (median) | extr
 print("| --- | --- | --- | --- | --- | --- | --- |")
 for algo_dir in sorted(p for p in root.iterdir() if p.is_dir()):
     histories = [pd.read_csv(f) for f in sorted(algo_dir.glob("seed*/progress.csv"))]
-    walls = [h.set_index("step")["wall_time_s"] for h in histories]
-    if not walls:
+    if not histories:
         continue
-    end = min(int(w.index.max()) for w in walls) // 100_000 * 100_000
+    hours, last = logged_hours(histories)
+    end = last // 100_000 * 100_000
     if end < 200_000:  # the first 100k hold the warm-up, whose steps cost almost nothing
         continue
+    walls = [h.set_index("step")["wall_time_s"] for h in histories]
     per100k = float(pd.Series([w[end] - w[end - 100_000] for w in walls]).median())
-    hours, last = logged_hours(histories)
     share = float(pd.Series([update_time_share(h, end - 100_000, end) for h in histories]).median())
     print(f"| {algo_dir.name} | {len(walls)} | {end - 100_000:,}-{end:,} | {per100k:.0f} | {per100k * 10 / 3600:.2f} "
           f"| {share:.0%} | {hours:.2f} (to {last:,}) |")

@@ -10,7 +10,8 @@ from __future__ import annotations
 import contextlib
 import copy
 import ctypes
-import pathlib
+import ctypes.util
+import os
 import warnings
 
 import torch
@@ -57,33 +58,36 @@ def flushes_denormals() -> bool:
 
 def _team_calls():
     """libgomp's GOMP_parallel, which runs a C function once on every thread of an
-    OpenMP team, and the C library's fegetenv and fesetenv; None where torch does not
-    use OpenMP or ctypes cannot reach them."""
+    OpenMP team, and the C math library's fegetenv and fesetenv; None where torch does
+    not use OpenMP or ctypes cannot reach them."""
     if not torch.backends.openmp.is_available():
         return None
-    bundled = pathlib.Path(torch.__file__).parent / "lib" / "libgomp.so.1"
-    try:  # the OpenMP runtime torch loaded: dlopen returns the copy already loaded
-        openmp = ctypes.CDLL(str(bundled) if bundled.exists() else None)
-        libc = ctypes.CDLL(None)
+    try:
+        # RTLD_NOLOAD: the runtime torch already loaded, found by its name, never a
+        # second copy with threads of its own
+        openmp = ctypes.CDLL("libgomp.so.1", mode=os.RTLD_NOLOAD)
+        libm = ctypes.CDLL(ctypes.util.find_library("m"))
         run_on_team = openmp.GOMP_parallel
-        get_env, set_env = libc.fegetenv, libc.fesetenv
+        get_env, set_env = libm.fegetenv, libm.fesetenv
     except (OSError, AttributeError, TypeError):
         return None
     pointer, count = ctypes.c_void_p, ctypes.c_uint
     run_on_team.argtypes = [pointer, pointer, count, count]  # fn, data, threads, flags
+    run_on_team.restype = None
     return run_on_team, get_env, set_env
 
 
 _TEAM_CALLS = _team_calls()
 
 
-def share_fp_environment() -> None:
-    """Give each of torch's intra-op threads this thread's floating-point environment,
-    the denormal flags with it. The environment belongs to each thread, and
-    torch.set_flush_denormal sets the calling one's only. This runs fesetenv once on
-    every thread of an OpenMP team: the same threads that torch's and oneDNN's
-    parallel loops use, which keep it until it is set again."""
-    threads = torch.get_num_threads()
+def share_fp_environment(threads: int | None = None) -> None:
+    """Give each of torch's intra-op threads (or of the first `threads` OpenMP
+    threads) this thread's floating-point environment, the denormal flags with it.
+    The environment belongs to each thread, and torch.set_flush_denormal sets the
+    calling one's only. This runs fesetenv once on every thread of an OpenMP team: the
+    same threads that torch's and oneDNN's parallel loops use, which keep it until it
+    is set again. A no-op where torch's threads do not run on libgomp."""
+    threads = threads or torch.get_num_threads()
     if threads == 1 or _TEAM_CALLS is None:
         return
     run_on_team, get_env, set_env = _TEAM_CALLS
@@ -97,20 +101,22 @@ def share_fp_environment() -> None:
 def denormals_flushed():
     """Inside the block the CPU reads and writes every denormal float as zero, on this
     thread and on torch's intra-op threads (the DAZ and FTZ bits of x86's MXCSR;
-    elsewhere torch cannot set them, and nothing changes). Afterwards every one of
-    those threads gets this thread's previous mode back.
+    elsewhere torch cannot set them, and nothing changes; the intra-op threads only
+    where they run on libgomp). Afterwards every one of those threads gets this
+    thread's previous mode back.
 
     On many x86 cores an operation on denormals takes a slow microcode path, and a
     matrix product with denormal weights can take tens of times longer. DDPG's critic
     weight decay drives the weights of dead ReLU units into that range."""
-    before = flushes_denormals()
-    torch.set_flush_denormal(True)
-    share_fp_environment()
+    before, threads = flushes_denormals(), torch.get_num_threads()
     try:
+        torch.set_flush_denormal(True)
+        share_fp_environment()
         yield
     finally:
         torch.set_flush_denormal(before)
-        share_fp_environment()
+        # also the threads of a larger team, should the block have set more
+        share_fp_environment(max(threads, torch.get_num_threads()))
 
 
 class OffPolicyAgent(torch.nn.Module):

@@ -7,7 +7,8 @@ import pytest
 import torch
 
 from ddpg_sac_lite import ConfigError, EnvError, make_config, make_env
-from ddpg_sac_lite.agent import flushes_denormals, has_amx
+from ddpg_sac_lite import agent as agent_module
+from ddpg_sac_lite.agent import denormals_flushed, flushes_denormals, has_amx
 from ddpg_sac_lite.buffer import ReplayBuffer
 from ddpg_sac_lite.envs import ActionScaler
 from ddpg_sac_lite.train import Trainer, make_agent
@@ -236,17 +237,38 @@ def share_flushed_by_intra_op_threads() -> float:
     return ((denormals * 1.0) == 0).double().mean().item()
 
 
+@pytest.mark.skipif(agent_module._TEAM_CALLS is None, reason="torch's intra-op threads do not run on libgomp")
 def test_update_flushes_denormals_on_every_intra_op_thread():
     """The flags belong to each thread, so with threads > 1 the worker threads must get them too."""
     threads = torch.get_num_threads()
     torch.set_num_threads(2)
     try:
+        assert share_flushed_by_intra_op_threads() == 0.0  # also starts the worker, unflushed
+        if not torch.set_flush_denormal(True):
+            pytest.skip("this CPU has no flush-to-zero mode that torch can set")
+        # the caller alone: the worker computes its half unflushed, so the check sees two threads
+        assert share_flushed_by_intra_op_threads() == 0.5
+        torch.set_flush_denormal(False)
         agent = make_agent(make_config("ddpg", "Pendulum-v1", "quick"), 3, 1)
         seen = []
         agent.critic.weights[0].register_hook(lambda grad: seen.append(share_flushed_by_intra_op_threads()))
-        assert share_flushed_by_intra_op_threads() == 0.0
         agent.update(filled_buffer().sample(64))
         assert seen == [1.0] and share_flushed_by_intra_op_threads() == 0.0
+    finally:
+        torch.set_flush_denormal(False)
+        torch.set_num_threads(threads)
+
+
+@pytest.mark.skipif(agent_module._TEAM_CALLS is None, reason="torch's intra-op threads do not run on libgomp")
+def test_denormals_flushed_restores_threads_dropped_inside_the_block():
+    """A block that lowers the thread count still leaves every worker unflushed afterwards."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        with denormals_flushed():
+            torch.set_num_threads(1)
+        torch.set_num_threads(2)
+        assert share_flushed_by_intra_op_threads() == 0.0
     finally:
         torch.set_num_threads(threads)
 

@@ -51,6 +51,7 @@ def test_readme_performance_summary_is_throughput_csv():
     floor = 1e3 * sac["gflop_per_update"] / sac["peak"]
     assert f"matmul floor ({floor:.1f} ms at the measured peak)" in text
     assert f"plus that fixed cost take {floor + sac['fixed_ms']:.1f} ms" in text
+    assert f"which leaves {1e3 / (2 * sac['sb3']) - floor - sac['fixed_ms']:.2f} ms for the rest" in text
     assert f"measured at {1e3 / sac['ours'] - floor - sac['fixed_ms']:.1f} ms" in text
     share = one["gflops"] / one["peak"]
     assert f"run at {share.min():.0%}-{share.max():.0%} of the machine's matmul peak".replace("%-", "-") in text
