@@ -139,6 +139,11 @@ class OffPolicyAgent(torch.nn.Module):
         if config.precision == "bf32" and not has_amx():
             warnings.warn("precision='bf32' rounds matrix inputs to bf16 only on CPUs with AMX;"
                           " this CPU has none, so the updates run in plain fp32")
+        if config.flush_denormals and config.threads > 1 and _TEAM_CALLS is None:
+            warnings.warn("flush_denormals reaches only the thread that calls update here:"
+                          " torch's intra-op threads do not run on libgomp, so they keep"
+                          " their own flags, and a trained DDPG can update faster with"
+                          " threads=1")
 
     @staticmethod
     def _adam(params, lr: float, weight_decay: float) -> torch.optim.Adam:

@@ -1,5 +1,6 @@
 """Agent construction, the update's invariants, action scaling and time-limit handling."""
 import copy
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -309,6 +310,15 @@ def test_denormal_weights_update_exactly_as_zeros(algo):
             assert all(torch.equal(stats["denormals"][k], stats["zeros"][k]) for k in stats["zeros"])
     # the check has power: with flush_denormals=False, the dead units' weights differ
     assert not all(final[False])
+
+
+def test_flush_warns_where_it_cannot_reach_the_intra_op_threads(monkeypatch):
+    monkeypatch.setattr(agent_module, "_TEAM_CALLS", None)
+    with pytest.warns(UserWarning, match="flush_denormals reaches only the thread that calls update here"):
+        make_agent(make_config("ddpg", "Pendulum-v1", "quick", threads=2), 3, 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # one thread: nothing to warn of
+        make_agent(make_config("ddpg", "Pendulum-v1", "quick", threads=1), 3, 1)
 
 
 def test_bf32_warns_where_it_would_compute_plain_fp32(monkeypatch):
