@@ -57,14 +57,19 @@ def load_matched(roots: dict[str, str | Path]) -> dict[str, dict[str, list[pd.Da
     return matched
 
 
-def config_values(root: str | Path, field: str) -> set:
-    """The values of one Config field over the runs under root that have progress rows (e.g. their precision), as
-    Config.from_run reads their config.json."""
+def _run_configs(root: str | Path) -> list:
+    """The Config of every run under root that has progress rows, as Config.from_run reads its config.json."""
     import json
 
     from .config import Config
     dirs = sorted(p.parent for p in Path(root).glob("*/seed*/progress.csv"))
-    return {getattr(Config.from_run(json.loads((d / "config.json").read_text())["config"]), field) for d in dirs}
+    return [Config.from_run(json.loads((d / "config.json").read_text())["config"]) for d in dirs]
+
+
+def config_values(root: str | Path, field: str) -> set:
+    """The values of one Config field over the runs under root that have progress rows (e.g. their precision), as
+    Config.from_run reads their config.json."""
+    return {getattr(c, field) for c in _run_configs(root)}
 
 
 def sets_by(pattern: str | Path, field: str, **where) -> dict:
@@ -75,8 +80,9 @@ def sets_by(pattern: str | Path, field: str, **where) -> dict:
     pattern = Path(pattern)
     found = {}
     for root in sorted(pattern.parent.glob(pattern.name)):
-        values = config_values(root, field)
-        if len(values) != 1 or any(config_values(root, k) != {v} for k, v in where.items()):
+        configs = _run_configs(root)  # read once for every field asked about
+        values = {getattr(c, field) for c in configs}
+        if len(values) != 1 or any({getattr(c, k) for c in configs} != {v} for k, v in where.items()):
             continue
         value = values.pop()
         if value in found:

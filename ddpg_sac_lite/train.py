@@ -223,7 +223,7 @@ class Trainer:
             "finished": self.state.step >= self.config.total_steps,
             "mid_episode": mid_episode,
             "agent": agent.state_dict(),
-            "optimizers": {name: opt.state_dict() for name, opt in self._optimizers().items()},
+            "optimizers": {name: opt.state_dict() for name, opt in agent_optimizers(self.agent).items()},
             "noise": agent.noise.state_dict() if hasattr(agent, "noise") else None,
             "buffer": self.buffer.state_dict(),
             "loop": self.state.__dict__,
@@ -241,7 +241,7 @@ class Trainer:
             raise CheckpointError(f"checkpoint {self.checkpoint_path} cannot be read ({type(e).__name__}: {e}); "
                                   "it is corrupt. Restore it from a backup, or move the whole run directory away "
                                   "and rerun to retrain the run from step 0 with the same seed") from None
-        for name, opt in self._optimizers().items():
+        for name, opt in agent_optimizers(self.agent).items():
             opt.load_state_dict(payload["optimizers"][name])
         if payload["noise"] is not None:
             self.agent.noise.load_state_dict(payload["noise"])
@@ -273,9 +273,6 @@ class Trainer:
         """actor.pt: the latest actor weights and their step, small enough to commit (for rendering)."""
         payload = {"step": self.state.step, "actor": self.agent.actor.state_dict()}
         atomic_write(self.run_dir / "actor.pt", lambda f: torch.save(payload, f))
-
-    def _optimizers(self) -> dict:
-        return agent_optimizers(self.agent)
 
     # ---- the loop ----
     def _start_episode(self) -> None:
