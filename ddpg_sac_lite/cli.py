@@ -19,7 +19,7 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", default="paper", choices=sorted(PRESETS),
                    help="paper: Table 1 of the paper; quick: small networks for Pendulum-v1 (default paper)")
     p.add_argument("--steps", type=int, help="total environment steps (overrides the preset's total_steps)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=int, help="random seed (default 0)")
     p.add_argument("--run-dir", help="directory for config.json, progress.csv and checkpoints (optional)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any Config field, repeatable: --set tau=0.005 --set hidden_sizes=256,256")
@@ -71,11 +71,13 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_train(args) -> int:
     from .train import train
     overrides = parse_overrides(args.overrides)
-    overrides["seed"] = args.seed
-    if args.steps is not None:
-        overrides["total_steps"] = args.steps
-    if args.device is not None:
-        overrides["device"] = args.device
+    for field, flag, value in [("seed", "--seed", args.seed), ("total_steps", "--steps", args.steps),
+                               ("device", "--device", args.device)]:
+        if value is None:
+            continue
+        if overrides.get(field, value) != value:
+            raise ConfigError(f"{flag} {value} and --set {field}={overrides[field]} disagree; give only one of them")
+        overrides[field] = value
     config = make_config(args.algo, args.env, args.preset, **overrides)
     agent, history = train(config, run_dir=args.run_dir, resume=args.resume, progress_bar=not args.no_progress,
                            pause_at=args.pause_at)
@@ -131,8 +133,17 @@ def cmd_verify(args) -> int:
 
 
 def cmd_plot(args) -> int:
+    import matplotlib.figure
+
     from .plotting import plot_runs
-    plot_runs(args.run_dirs, out=args.out)
+    out = Path(args.out)
+    formats = matplotlib.figure.Figure().canvas.get_supported_filetypes()
+    if out.suffix.lstrip(".").lower() not in formats:
+        raise ConfigError(f"--out {out}: the file name must end in an image format matplotlib writes: "
+                          f"{', '.join('.' + f for f in sorted(formats))}")
+    if not out.parent.is_dir():
+        raise ConfigError(f"--out {out}: the directory {out.parent} does not exist; create it first")
+    plot_runs(args.run_dirs, out=out)
     print(f"wrote {args.out}")
     return 0
 
@@ -171,8 +182,15 @@ def print_status(runs: list[tuple[str, int, Path]], total_steps: int) -> list[di
 def cmd_reproduce(args) -> int:
     out = Path(args.out)
     runs = [(algo, seed, out / algo / f"seed{seed}") for algo in args.algos for seed in args.seeds]
-    for pair in args.overrides:  # fail before starting anything
-        parse_overrides([pair])
+    # fail before starting anything: each run's config as its train command will build it
+    overrides = parse_overrides(args.overrides)
+    for field, flag in [("seed", "--seeds"), ("total_steps", "--steps")]:
+        if field in overrides:
+            raise ConfigError(f"--set {field}: reproduce sets {field} of each run from {flag}; use {flag}")
+    for algo in args.algos:
+        make_config(algo, args.env, "paper", **{"threads": 1, **overrides})
+    if args.jobs < 1:
+        raise ConfigError(f"--jobs {args.jobs}: at least one run must train at a time, e.g. --jobs 2")
     if args.every is not None and args.every < 1:
         raise ConfigError(f"--every {args.every}: a round needs a positive number of steps, e.g. --every 100000")
     rows = print_status(runs, args.steps)
@@ -226,7 +244,14 @@ def _advance(todo: list[tuple[str, int, Path]], args, pause_at: int | None) -> i
                 log.close()
                 failures += proc.returncode != 0
                 print(f"{name}: exit {proc.returncode}", flush=True)
+                if proc.returncode != 0:
+                    print(f"  its log, {log.name}, ends: {_last_line(Path(log.name))}", flush=True)
     return failures
+
+
+def _last_line(path: Path) -> str:
+    lines = [line for line in path.read_text(errors="replace").splitlines() if line.strip()]
+    return lines[-1] if lines else "(empty)"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -238,5 +263,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted; resume with --resume", file=sys.stderr)
+        hint = ("; continue the run with the same command and --resume"
+                if args.command == "train" and args.run_dir
+                else "; the same command continues every run" if args.command == "reproduce" else "")
+        print(f"interrupted{hint}", file=sys.stderr)
         return 130

@@ -245,10 +245,13 @@ def parse_overrides(pairs: list[str]) -> dict:
         name = name.strip()
         if name not in types:
             raise ConfigError(f"--set {name}: unknown field; known fields: {', '.join(sorted(types))}")
+        if name in ("algo", "env_id"):
+            raise ConfigError(f"--set {name}: the algorithm and the environment are chosen by --algo and --env "
+                              "(make_config's first two arguments), not by --set")
         default = types[name].default
         try:
             if name == "hidden_sizes":
-                value = tuple(int(v) for v in raw.replace("-", ",").split(",") if v)
+                value = tuple(int(v) for v in raw.split(","))
             elif name == "target_entropy":
                 value = None if raw.lower() in ("none", "") else float(raw)
             elif isinstance(default, bool):

@@ -106,11 +106,14 @@ def _fmt(value) -> str:
 def atomic_write(path: Path, write: Callable[[io.BufferedWriter], None]) -> None:
     """Write to a temporary file beside `path`, then rename it over `path`: readers never see a partial file."""
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        write(f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)  # what a failed write left, if anything
 
 
 @dataclass
@@ -234,13 +237,7 @@ class Trainer:
         atomic_write(self.checkpoint_path, lambda f: torch.save(payload, f))
 
     def _load_checkpoint(self) -> None:
-        try:
-            payload = torch.load(self.checkpoint_path, map_location=self.device, weights_only=False)
-            self.agent.load_state_dict(payload["agent"])
-        except Exception as e:  # a truncated or foreign file
-            raise CheckpointError(f"checkpoint {self.checkpoint_path} cannot be read ({type(e).__name__}: {e}); "
-                                  "it is corrupt. Restore it from a backup, or move the whole run directory away "
-                                  "and rerun to retrain the run from step 0 with the same seed") from None
+        payload = read_checkpoint(self.checkpoint_path, self.agent, self.device)
         for name, opt in agent_optimizers(self.agent).items():
             opt.load_state_dict(payload["optimizers"][name])
         if payload["noise"] is not None:
@@ -288,6 +285,9 @@ class Trainer:
         long runs in turns).
         """
         cfg, st = self.config, self.state
+        if pause_at is not None and self.run_dir is None:
+            raise ConfigError("pause_at needs a run_dir (--run-dir): a pause writes "
+                              "the checkpoint that a resume continues from")
         self._session_start, self._wall_at_start, self._last_check = (
             time.perf_counter(), st.wall_time_s, st.step)
         bar = self._progress_bar()
@@ -386,8 +386,9 @@ class Trainer:
         kept = (f"the last good checkpoint (step {self.state.last_checkpoint_step}) is kept in "
                 f"{self.checkpoint_path}" if self.run_dir is not None and self.checkpoint_path.exists()
                 else "no checkpoint had been written yet")
-        return (f"{', '.join(bad)} became NaN/Inf {when}; training stopped and {kept}. Lower the learning rates "
-                "or check the rewards for NaN")
+        return (f"{', '.join(bad)} became NaN/Inf {when}; training stopped and {kept}. To try lower learning rates, "
+                "start a new --run-dir (a --resume keeps the run's config and would diverge again); or check the "
+                "rewards for NaN")
 
     def _log_row(self) -> None:
         self._update_wall_time()
@@ -414,6 +415,18 @@ class Trainer:
             self.callback(row)
 
 
+def read_checkpoint(path: Path, agent: torch.nn.Module, device) -> dict:
+    """The payload of a checkpoint file, its agent weights loaded into `agent`; a clear error if it is corrupt."""
+    try:
+        payload = torch.load(path, map_location=device, weights_only=False)
+        agent.load_state_dict(payload["agent"])
+    except Exception as e:  # a truncated or foreign file
+        raise CheckpointError(f"checkpoint {path} cannot be read ({type(e).__name__}: {e}); it is corrupt. Restore "
+                              "it from a backup, or move the whole run directory away and rerun to retrain the run "
+                              "from step 0 with the same seed") from None
+    return payload
+
+
 def train(config: Config, run_dir: str | Path | None = None, callback: Callable[[dict], None] | None = None,
           resume: bool = False, progress_bar: bool = False, pause_at: int | None = None):
     """Train one agent. Returns (agent, history): the trained agent and a DataFrame of the progress rows.
@@ -431,7 +444,15 @@ def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
     if not (run_dir / "config.json").exists():
         raise CheckpointError(f"{run_dir} holds no run (no config.json); pass a directory made by "
                               "`python -m ddpg_sac_lite train --run-dir DIR`")
-    return json.loads((run_dir / "config.json").read_text()), pd.read_csv(run_dir / "progress.csv")
+    try:
+        meta = json.loads((run_dir / "config.json").read_text())
+    except ValueError as e:
+        raise CheckpointError(f"{run_dir / 'config.json'} is not valid JSON ({e}); restore it, or retrain the run "
+                              "into a new --run-dir") from None
+    if not (run_dir / "progress.csv").exists():
+        raise CheckpointError(f"{run_dir} holds config.json but no progress.csv: the run stopped before its first "
+                              "progress row (every eval_every steps); resume it with --resume or retrain it")
+    return meta, pd.read_csv(run_dir / "progress.csv")
 
 
 def _untrained_agent(run_dir: Path, device: str):
@@ -462,7 +483,7 @@ def load_agent(run_dir: str | Path, device: str = "cpu"):
     run_dir = Path(run_dir)
     if (run_dir / "checkpoint.pt").exists():
         agent = _untrained_agent(run_dir, device)
-        agent.load_state_dict(torch.load(run_dir / "checkpoint.pt", map_location="cpu", weights_only=False)["agent"])
+        read_checkpoint(run_dir / "checkpoint.pt", agent, "cpu")
         return agent
     if (run_dir / "actor.pt").exists():
         return load_committed_actor(run_dir, device)[0]

@@ -79,6 +79,11 @@ def test_extending_a_finished_run_matches_a_longer_run(tmp_path):
     (["--set", "actor_lr=-1e-3"], "actor_lr=-0.001 must be positive"),
     (["--set", "batch_size=1000", "--set", "buffer_size=500"], "larger than buffer_size"),
     (["--set", "tau"], "not of the form field=value"),
+    (["--set", "algo=ddpg"], "chosen by --algo and --env"),
+    (["--set", "env_id=Hopper-v4"], "chosen by --algo and --env"),
+    (["--seed", "3", "--set", "seed=7"], "--seed 3 and --set seed=7 disagree"),
+    (["--set", "hidden_sizes=-8,16"], "needs one or more positive widths"),
+    (["--set", "hidden_sizes=8-16"], "comma-separated widths"),
     pytest.param(["--device", "cuda"], "sees no CUDA device; use --device cpu or auto",
                  marks=pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has a CUDA device")),
 ])
@@ -88,6 +93,55 @@ def test_bad_input_clear_error_nothing_written(tmp_path, capsys, argv, message):
                  "--run-dir", str(run_dir), "--no-progress", *argv])
     assert code != 0 and message in capsys.readouterr().err
     assert not run_dir.exists()
+
+
+def test_set_seed_is_the_run_seed(tmp_path):
+    """--set seed=7 is the run's seed, as --seed 7 is: the command line's own default does not overwrite it."""
+    common = ["train", "--algo", "sac", "--env", "Pendulum-v1", "--preset", "quick", "--steps", "200",
+              "--no-progress", "--set", "eval_every=200", "--set", "warmup_steps=100"]
+    assert main([*common, "--run-dir", str(tmp_path / "set"), "--set", "seed=7"]) == 0
+    assert main([*common, "--run-dir", str(tmp_path / "flag"), "--seed", "7"]) == 0
+    for name in ["set", "flag"]:
+        assert json.loads((tmp_path / name / "config.json").read_text())["config"]["seed"] == 7
+    assert progress(tmp_path / "set").equals(progress(tmp_path / "flag"))
+
+
+def test_pause_without_a_run_dir_is_refused(capsys):
+    """A pause writes the checkpoint that a resume continues from: without a run directory there is none."""
+    cfg = make_config("sac", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 400})
+    with pytest.raises(ConfigError, match="pause_at needs a run_dir"):
+        train(cfg, pause_at=200)
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--jobs", "0"], "--jobs 0: at least one run"),
+    (["--set", "tau=5"], "tau=5.0 must lie in (0, 1]"),
+    (["--set", "seed=3"], "reproduce sets seed of each run from --seeds"),
+    (["--set", "total_steps=3"], "reproduce sets total_steps of each run from --steps"),
+])
+def test_reproduce_bad_input_fails_before_anything_starts(tmp_path, capsys, argv, message):
+    out = tmp_path / "out"
+    code = main(["reproduce", "--out", str(out), "--env", "Pendulum-v1", "--seeds", "0", "--steps", "600", *argv])
+    assert code == 2 and message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_plot_and_evaluate_bad_input(tmp_path, capsys):
+    """An output the plot cannot write, a corrupt checkpoint and a broken config.json each get a clear error."""
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 900})
+    train(cfg, run_dir=tmp_path / "run")
+    run = str(tmp_path / "run")
+    assert main(["plot", run, "--out", str(tmp_path / "no" / "x.png")]) == 2
+    assert "does not exist; create it first" in capsys.readouterr().err
+    assert main(["plot", run, "--out", str(tmp_path / "x.foo")]) == 2
+    assert "must end in an image format" in capsys.readouterr().err
+    ckpt = tmp_path / "run" / "checkpoint.pt"
+    ckpt.write_bytes(ckpt.read_bytes()[:1000])
+    assert main(["evaluate", run, "--episodes", "1"]) == 2
+    assert "is corrupt" in capsys.readouterr().err
+    (tmp_path / "run" / "config.json").write_text("{not json")
+    assert main(["evaluate", run]) == 2
+    assert "is not valid JSON" in capsys.readouterr().err
 
 
 def test_unknown_algo_is_rejected(capsys):
@@ -132,6 +186,28 @@ def test_corrupt_checkpoint_is_reported(tmp_path):
     ckpt.write_bytes(ckpt.read_bytes()[:1000])
     with pytest.raises(CheckpointError, match="corrupt"):
         train(cfg.replace(total_steps=1800), run_dir=tmp_path, resume=True)
+
+
+def test_a_failed_checkpoint_write_keeps_the_last_checkpoint(tmp_path, monkeypatch):
+    """A write that fails halfway (disk full, a kill) leaves the previous checkpoint.pt as it was, and no
+    temporary file; the run then resumes from that checkpoint as if nothing had happened."""
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 1800})
+    train(cfg, run_dir=tmp_path, pause_at=600)
+    before = (tmp_path / "checkpoint.pt").read_bytes()
+    real_save = torch.save
+
+    def save_half_then_fail(obj, f, *args, **kwargs):
+        f.write(b"half a checkpoint")
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(torch, "save", save_half_then_fail)
+    with pytest.raises(OSError, match="No space left"):
+        train(cfg, run_dir=tmp_path, resume=True)
+    assert (tmp_path / "checkpoint.pt").read_bytes() == before
+    assert not list(tmp_path.glob("*.tmp"))
+    monkeypatch.setattr(torch, "save", real_save)
+    train(cfg, run_dir=tmp_path, resume=True)
+    train(cfg, run_dir=tmp_path / "whole")
+    assert progress(tmp_path).equals(progress(tmp_path / "whole"))
 
 
 def train_poisoned_sac(tmp_path, monkeypatch, poison, message):
@@ -215,6 +291,19 @@ def test_reproduce_is_idempotent(tmp_path, capsys):
     third = capsys.readouterr().out
     assert "start " not in third and third.count(" finished ") == 2
     assert {p: p.read_bytes() for p in tmp_path.rglob("progress.csv")} == before
+
+
+def test_reproduce_names_the_log_of_a_failed_run(tmp_path, capsys):
+    """A run that fails in its own process is reported with its log file and the log's last line, the reason."""
+    run_dir = tmp_path / "sac" / "seed0"
+    run_dir.mkdir(parents=True)
+    other = make_config("sac", "Pendulum-v1", "paper", tau=0.01, threads=1, total_steps=400)
+    (run_dir / "config.json").write_text(json.dumps({"config": other.to_dict()}))
+    assert main(["reproduce", "--out", str(tmp_path), "--env", "Pendulum-v1", "--algos", "sac", "--seeds", "0",
+                 "--steps", "400"]) == 1
+    out = capsys.readouterr().out
+    assert f"its log, {run_dir / 'train.log'}, ends: error: --resume:" in out
+    assert "another config (tau: run has 0.01, asked 0.005)" in out
 
 
 def test_reproduce_refuses_runs_without_checkpoint(tmp_path, capsys):
