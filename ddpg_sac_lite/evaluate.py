@@ -56,20 +56,26 @@ def evaluate(agent, env, episodes: int, seed: int, gamma: float | None = None) -
     return out
 
 
-def random_policy_return(env_id: str, episodes: int = 5, seed: int = 0) -> float:
-    """The mean undiscounted return of uniformly random actions: the baseline a learning agent must beat."""
+def random_policy_episodes(env_id: str, episodes: int = 5, seed: int = 0) -> tuple[list[float], list[int]]:
+    """The undiscounted return and the length of each of `episodes` episodes of uniformly random actions."""
     env = make_env(env_id)
     env.action_space.seed(seed)
-    total = []
+    returns, lengths = [], []
     for i in range(episodes):
         env.reset(seed=seed + i)
-        ret, done = 0.0, False
+        ret, n, done = 0.0, 0, False
         while not done:
             _, r, terminated, truncated, _ = env.step(env.action_space.sample())
-            ret, done = ret + float(r), terminated or truncated
-        total.append(ret)
+            ret, n, done = ret + float(r), n + 1, terminated or truncated
+        returns.append(ret)
+        lengths.append(n)
     env.close()
-    return float(np.mean(total))
+    return returns, lengths
+
+
+def random_policy_return(env_id: str, episodes: int = 5, seed: int = 0) -> float:
+    """The mean undiscounted return of uniformly random actions: the baseline a learning agent must beat."""
+    return float(np.mean(random_policy_episodes(env_id, episodes, seed)[0]))
 
 
 @torch.inference_mode()
