@@ -16,8 +16,8 @@ RESULTS = "results/walker2d-v4-bf16"
 """The result set the book and the README figure read, relative to the repository root: the paper runs (every
 algorithm, several seeds) to 1M steps, trained with `--set precision=bf16` (the actors' and the critics' hidden
 matmuls in bf16, a cheaper update). The fp32 runs of seeds 0-2 stop at 300k steps in results/walker2d-v4, and so do
-the bf32 runs (bf16-rounded matmul inputs) of seeds 0-2 in results/walker2d-v4-bf32; the Performance chapter
-compares the sets."""
+the bf32 runs (bf16-rounded matmul inputs) of seeds 0-2 in results/walker2d-v4-bf32, and the fp32 runs with
+denormals flushed in results/walker2d-v4-flush; the Performance chapter compares the sets."""
 
 PUBLISHED = pd.DataFrame([
     # source, algorithm, value, what was measured, budget, env version
@@ -57,7 +57,7 @@ def load_matched(roots: dict[str, str | Path]) -> dict[str, dict[str, list[pd.Da
     return matched
 
 
-def _run_configs(root: str | Path) -> list:
+def run_configs(root: str | Path) -> list:
     """The Config of every run under root that has progress rows, as Config.from_run reads its config.json."""
     import json
 
@@ -69,7 +69,7 @@ def _run_configs(root: str | Path) -> list:
 def config_values(root: str | Path, field: str) -> set:
     """The values of one Config field over the runs under root that have progress rows (e.g. their precision), as
     Config.from_run reads their config.json."""
-    return {getattr(c, field) for c in _run_configs(root)}
+    return {getattr(c, field) for c in run_configs(root)}
 
 
 def sets_by(pattern: str | Path, field: str, **where) -> dict:
@@ -80,7 +80,7 @@ def sets_by(pattern: str | Path, field: str, **where) -> dict:
     pattern = Path(pattern)
     found = {}
     for root in sorted(pattern.parent.glob(pattern.name)):
-        configs = _run_configs(root)  # read once for every field asked about
+        configs = run_configs(root)  # read once for every field asked about
         values = {getattr(c, field) for c in configs}
         if len(values) != 1 or any({getattr(c, k) for c in configs} != {v} for k, v in where.items()):
             continue
@@ -94,21 +94,34 @@ def sets_by(pattern: str | Path, field: str, **where) -> dict:
 
 
 def provenance(root: str | Path) -> pd.DataFrame:
-    """Per run under root, from its segments.jsonl: the step of its first recorded segment (a run started before
-    segments were recorded has none for step 0), its number of segments, and every commit it ran at (in order;
-    "-dirty": with uncommitted changes)."""
+    """Per run under root: the commit it started at and its machine (config.json); from its segments.jsonl, the step
+    of its first recorded segment (a run started before segments were recorded has none for step 0), its number of
+    segments and every commit it ran at (in order; "-dirty": with uncommitted changes); and from progress.csv, its
+    last logged step and the wall time it logged to there (every segment summed)."""
     import json
     rows = []
     for f in sorted(Path(root).glob("*/seed*/segments.jsonl")):
         segments = [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
         if not segments:
             continue
-        # a run started outside a git checkout records no commit
-        commits = list(dict.fromkeys(s.get("git_commit") or "unknown" for s in segments))
+        config = json.loads((f.parent / "config.json").read_text())
+        machine = config.get("machine") or {}
+        last = pd.read_csv(f.parent / "progress.csv").iloc[-1]
         rows.append({"algo": f.parent.parent.name, "seed": f.parent.name.removeprefix("seed"),
+                     "started at": _short(config.get("git_commit")),
                      "first recorded step": segments[0]["from_step"], "segments": len(segments),
-                     "commits": ", ".join(c[:7] + ("-dirty" if c.endswith("-dirty") else "") for c in commits)})
+                     "commits": ", ".join(dict.fromkeys(_short(s.get("git_commit")) for s in segments)),
+                     "machine": f"{machine.get('cpu', '?')}, {machine.get('cpu_count', '?')} cores, "
+                                f"torch {machine.get('torch', '?')}",
+                     "last step": int(last["step"]), "wall time (h)": round(last["wall_time_s"] / 3600, 2)})
     return pd.DataFrame(rows)
+
+
+def _short(commit: str | None) -> str:
+    """A commit as seven hex digits, "-dirty" kept; a run started outside a git checkout records none."""
+    if not commit:
+        return "unknown"
+    return commit[:7] + ("-dirty" if commit.endswith("-dirty") else "")
 
 
 def common_step(groups: dict[str, list[pd.DataFrame]]) -> int:
