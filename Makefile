@@ -17,14 +17,14 @@ $(BIN)/activate: requirements.txt pyproject.toml
 venv: $(BIN)/activate
 
 # MathJax and the ipywidgets HTML manager, from the npm registry, served from the book's own files
-_static/mathjax/tex-chtml.js:
-	mkdir -p .book_deps _static
+_vendor/mathjax/tex-chtml.js:
+	mkdir -p .book_deps _vendor
 	npm install --silent --no-audit --no-fund --prefix .book_deps mathjax@3 @jupyter-widgets/html-manager@1 requirejs@2
-	rm -rf _static/mathjax && cp -r .book_deps/node_modules/mathjax/es5 _static/mathjax
-	cp .book_deps/node_modules/requirejs/require.js _static/require.min.js
-	cp .book_deps/node_modules/@jupyter-widgets/html-manager/dist/embed-amd.js _static/embed-amd.js
+	rm -rf _vendor/mathjax && cp -r .book_deps/node_modules/mathjax/es5 _vendor/mathjax
+	cp .book_deps/node_modules/requirejs/require.js _vendor/require.min.js
+	cp .book_deps/node_modules/@jupyter-widgets/html-manager/dist/embed-amd.js _vendor/embed-amd.js
 
-static: _static/mathjax/tex-chtml.js
+static: _vendor/mathjax/tex-chtml.js
 
 book: venv static
 	$(BIN)/jupyter-book build . -W --keep-going

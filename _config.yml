@@ -25,7 +25,9 @@ sphinx:
   config:
     bibtex_reference_style: author_year
     mathjax_path: mathjax/tex-chtml.js
-    html_static_path: [_static]
+    # not a folder named _static: Jupyter Book would add every .js file in it to every page
+    html_static_path: [_vendor, _theme]
+    html_css_files: [book.css]
     nb_ipywidgets_js:
       require.min.js: {}
       embed-amd.js: {"data-jupyter-widgets-cdn": "_static/"}
