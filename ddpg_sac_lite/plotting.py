@@ -8,6 +8,9 @@ import pandas as pd
 
 from .stats import mean_ci
 
+ALGO_COLORS = {"ddpg": "C0", "twin-ddpg": "C1", "sac": "C2"}
+"""One colour per algorithm in every figure, whatever order its runs come in."""
+
 
 def aligned(histories: list[pd.DataFrame], column: str) -> tuple[np.ndarray, np.ndarray]:
     """The steps every history shares and the column's values there, shape (len(histories), steps)."""
@@ -35,7 +38,7 @@ def plot_curves(ax, groups: dict[str, list[pd.DataFrame]], column: str, ylabel: 
             continue
         steps, values = aligned(histories, column)
         mean, lo, hi = mean_ci(values)
-        line, = ax.plot(steps, mean, label=f"{label} (n={len(histories)})")
+        line, = ax.plot(steps, mean, label=f"{label} (n={len(histories)})", color=ALGO_COLORS.get(label))
         if len(histories) > 1:
             ax.fill_between(steps, lo, hi, color=line.get_color(), alpha=0.25, linewidth=0)
     ax.set_xlabel("environment steps")
@@ -45,17 +48,22 @@ def plot_curves(ax, groups: dict[str, list[pd.DataFrame]], column: str, ylabel: 
 
 def plot_runs(run_dirs: list[str | Path], out: str | Path | None = None,
               columns=("train_return", "test_return", "actor_loss", "critic_loss")):
-    """A row of panels for the given run directories, grouped by algorithm; saved to `out` when given."""
+    """Panels, two to a row, for the given run directories, grouped by algorithm; saved to `out` when given."""
     import matplotlib
     if out is not None:
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     groups = group_runs(run_dirs)
-    fig, axes = plt.subplots(1, len(columns), figsize=(4.2 * len(columns), 3.4), squeeze=False)
-    for ax, column in zip(axes[0], columns):
+    n_cols = min(2, len(columns))
+    n_rows = -(-len(columns) // n_cols)
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(6 * n_cols, 3.6 * n_rows), squeeze=False)
+    for ax, column in zip(axes.flat, columns):
         plot_curves(ax, groups, column)
-    axes[0][0].legend()
+        ax.set_title(column.replace("_", " "))
+    for ax in axes.flat[len(columns):]:
+        ax.set_visible(False)
+    axes.flat[0].legend()
     fig.tight_layout()
     if out is not None:
         fig.savefig(out, dpi=120)
