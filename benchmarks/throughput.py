@@ -27,7 +27,7 @@ import pandas as pd
 import torch
 
 from ddpg_sac_lite import make_config, make_env
-from ddpg_sac_lite.agent import bf16_matmul_inputs
+from ddpg_sac_lite.numerics import bf16_matmul_inputs
 from ddpg_sac_lite.buffer import ReplayBuffer
 from ddpg_sac_lite.train import git_commit, machine_info, make_agent
 

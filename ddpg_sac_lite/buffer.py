@@ -42,6 +42,8 @@ class ReplayBuffer:
 
     def sample(self, batch_size: int) -> Batch:
         """N transitions drawn uniformly with replacement, in one gather per field."""
+        if self.size == 0:
+            raise ValueError("the replay buffer is empty: add transitions first")
         idx = torch.randint(0, self.size, (batch_size,), device=self.device,
                             generator=self.generator)
         return Batch(*(self.storage[k][idx] for k in Batch._fields))

@@ -27,7 +27,7 @@ def _train_args(p: argparse.ArgumentParser) -> None:
                    help="continue the run in --run-dir from its last checkpoint (a finished run is left as it is)")
     p.add_argument("--device", default=None, choices=["auto", "cpu", "cuda"], help="training device (default cpu)")
     p.add_argument("--pause-at", type=int, metavar="STEP",
-                   help="stop at the first episode end after STEP, checkpointed; --resume continues exactly")
+                   help="stop at the first episode end at or after STEP, checkpointed; --resume continues exactly")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -36,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _train_args(sub.add_parser("train", help="train one agent"))
     ev = sub.add_parser("evaluate", help="evaluate a run's deterministic policy")
-    ev.add_argument("run_dir", help="a run directory made by train (its actor.pt and config.json)")
+    ev.add_argument("run_dir", help="a run directory made by train (its checkpoint.pt, or else its actor.pt)")
     ev.add_argument("--episodes", type=int, default=10, help="test episodes (default 10)")
     ev.add_argument("--seed", type=int, default=12345, help="seed of the first test episode")
     pl = sub.add_parser("plot", help="plot learning curves of one or more runs (mean and 95%% CI per algorithm)")
@@ -97,9 +97,12 @@ def cmd_evaluate(args) -> int:
     agent = load_agent(args.run_dir)
     result = evaluate(agent, make_env(meta["config"]["env_id"]), args.episodes, args.seed,
                       gamma=Config.from_run(meta["config"]).gamma)
+    # without checkpoint.pt the agent is the committed actor.pt alone, its critics untrained
+    critics = (f"critic estimate {result['q_pred']:.1f} vs Monte Carlo return {result['mc_return']:.1f}"
+               if (Path(args.run_dir) / "checkpoint.pt").exists() else
+               f"Monte Carlo return {result['mc_return']:.1f} (no checkpoint.pt, so no trained critics to compare)")
     print(f"{args.run_dir}: test return {result['test_return']:.1f} ± {result['test_return_std']:.1f} "
-          f"over {args.episodes} episodes; critic estimate {result['q_pred']:.1f} vs Monte Carlo return "
-          f"{result['mc_return']:.1f}")
+          f"over {args.episodes} episodes; {critics}")
     return 0
 
 
@@ -112,6 +115,10 @@ def cmd_verify(args) -> int:
     from .config import Config
     from .train import TIMING_COLUMNS, load_run, train
     meta, stored = load_run(args.run_dir)
+    total = Config.from_run(meta["config"]).total_steps
+    if args.steps > total:
+        raise ConfigError(f"--steps {args.steps}: the run's config.json trains {total} steps, and verify retrains "
+                          f"at most those; pass --steps {total} or less")
     stored = stored[stored["step"] <= args.steps].drop(columns=TIMING_COLUMNS).reset_index(drop=True)
     if stored.empty:
         raise ConfigError(f"{args.run_dir} has no progress row at or before step {args.steps}; pass a larger --steps")

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass, fields
 
 ALGOS = ("ddpg", "twin-ddpg", "sac")
@@ -24,7 +25,8 @@ class Config:
     total_steps: int = 1_000_000
     """Environment steps to train for."""
     seed: int = 0
-    """Seeds the networks, the replay sampling, the noise and the environment (stream_seeds)."""
+    """Seeds every random stream of a run: the networks, the replay sampling, the noise, the warm-up actions, the
+    environment and the test episodes (stream_seeds)."""
     warmup_steps: int = 4096
     """Uniformly random actions for this many first steps, before the policy acts."""
     update_every: int = 4
@@ -62,7 +64,9 @@ class Config:
     noise_theta: float = 0.15
     """OU mean-reversion rate theta."""
     noise_sigma: float = 0.2
-    """OU (or Gaussian) scale sigma, in policy units where actions lie in [-1, 1]."""
+    """OU (or Gaussian) scale sigma, in policy units where actions lie in [-1, 1]. For OU each step's shock is
+    sigma sqrt(dt), and the noise settles at the standard deviation of noise.OrnsteinUhlenbeckNoise's
+    stationary_variance(), about 0.37 for the paper's theta, sigma and dt."""
     noise_dt: float = 1e-2
     """OU time step dt."""
     alpha: float = 0.5
@@ -103,9 +107,12 @@ class Config:
         unknown = sorted(set(d) - names)
         if unknown:
             raise ConfigError(f"unknown config field(s) {unknown}; known fields: {sorted(names)}")
+        for f in fields(cls):
+            if f.name in d and not _has_type(f, d[f.name]):
+                raise ConfigError(f"{f.name}={d[f.name]!r}: expected {_type_name(f)}")
         d = dict(d)
         if "hidden_sizes" in d:
-            d["hidden_sizes"] = tuple(int(h) for h in d["hidden_sizes"])
+            d["hidden_sizes"] = tuple(d["hidden_sizes"])
         return cls(**d)
 
     @classmethod
@@ -234,21 +241,56 @@ def make_config(algo: str, env_id: str = "Walker2d-v4", preset: str = "paper", *
     return Config.from_dict(values).validate()
 
 
+def _has_type(f, value) -> bool:
+    """Whether a value fits a Config field: the type of its default (an int where a float is expected too),
+    hidden_sizes a sequence of ints, target_entropy a number or None."""
+    def number(v, integer=False):  # numpy's numbers too
+        return not isinstance(v, bool) and isinstance(v, numbers.Integral if integer else numbers.Real)
+    if f.name == "hidden_sizes":
+        return isinstance(value, (list, tuple)) and all(number(h, integer=True) for h in value)
+    if f.name == "target_entropy":
+        return value is None or number(value)
+    if isinstance(f.default, bool):
+        return isinstance(value, bool)
+    if isinstance(f.default, (int, float)):
+        return number(value, integer=isinstance(f.default, int))
+    return isinstance(value, type(f.default))
+
+
+def _type_name(f) -> str:
+    if f.name == "hidden_sizes":
+        return "a list of layer widths, e.g. [256, 256]"
+    if f.name == "target_entropy":
+        return "a number or None"
+    return f"a value of type {type(f.default).__name__}"
+
+
+def _parse_int(raw: str) -> int:
+    """An int from '100000' or from '1e5', refused where the float is not a whole number."""
+    try:
+        return int(raw)
+    except ValueError:
+        value = float(raw)
+        if not value.is_integer():
+            raise
+        return int(value)
+
+
 def parse_overrides(pairs: list[str]) -> dict:
     """Parse CLI 'field=value' strings into typed values, using the dataclass defaults' types."""
-    types = {f.name: f for f in fields(Config)}
+    field_defs = {f.name: f for f in fields(Config)}
     out = {}
     for pair in pairs:
         if "=" not in pair:
             raise ConfigError(f"--set {pair!r} is not of the form field=value, e.g. --set tau=0.005")
         name, raw = pair.split("=", 1)
         name = name.strip()
-        if name not in types:
-            raise ConfigError(f"--set {name}: unknown field; known fields: {', '.join(sorted(types))}")
+        if name not in field_defs:
+            raise ConfigError(f"--set {name}: unknown field; known fields: {', '.join(sorted(field_defs))}")
         if name in ("algo", "env_id"):
             raise ConfigError(f"--set {name}: the algorithm and the environment are chosen by --algo and --env "
                               "(make_config's first two arguments), not by --set")
-        default = types[name].default
+        default = field_defs[name].default
         try:
             if name == "hidden_sizes":
                 value = tuple(int(v) for v in raw.split(","))
@@ -259,7 +301,7 @@ def parse_overrides(pairs: list[str]) -> dict:
                     raise ValueError
                 value = raw.lower() in ("true", "1")
             elif isinstance(default, int):
-                value = int(float(raw)) if float(raw).is_integer() else int(raw)
+                value = _parse_int(raw)
             elif isinstance(default, float):
                 value = float(raw)
             else:

@@ -49,8 +49,7 @@ class SquashedGaussianActor(nn.Module):
     def __init__(self, obs_dim: int, act_dim: int, hidden: tuple,
                  log_std_min: float, log_std_max: float):
         super().__init__()
-        self.trunk = mlp([obs_dim, *hidden])
-        self.trunk.append(nn.ReLU(inplace=True))
+        self.trunk = mlp([obs_dim, *hidden], nn.ReLU(inplace=True))
         # mean and log sigma from one matmul
         self.head = nn.Linear(hidden[-1], 2 * act_dim)
         self.log_std_min, self.log_std_max = log_std_min, log_std_max

@@ -85,7 +85,7 @@ def live_plot(columns=("train_return", "test_return"), every: int = 1):
         for column in columns:
             ax.plot(frame["step"], frame[column], marker="o", label=column.replace("_", " "))
         ax.set_xlabel("environment steps")
-        ax.set_ylabel("return")
+        ax.set_ylabel(", ".join(c.replace("_", " ") for c in columns))
         ax.grid(alpha=0.3)
         ax.legend()
         clear_output(wait=True)

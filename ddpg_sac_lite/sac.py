@@ -36,6 +36,8 @@ class SAC(OffPolicyAgent):
         """Eq. (10) with eq. (8), a' ~ pi(.|s'):
 
         y = r + gamma (1 - d) [min_j Q_bar_j(s', a') - alpha log pi(a'|s')].
+        The entropy term sits inside the bracket, as eq. (8) put into eq. (7) gives;
+        the paper prints it outside.
         """
         next_action, next_log_prob = self.actor.sample(b.next_obs)
         min_next_q = self.critic_target.min_q(b.next_obs, next_action)

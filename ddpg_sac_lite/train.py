@@ -1,6 +1,7 @@
 """The training loop shared by all three algorithms, with its run directory, checkpoints and exact resume.
 
-A run directory holds config.json (the config and where it ran), progress.csv (one row every eval_every steps),
+A run directory holds config.json (the config and where it ran), segments.jsonl (the commit and machine of every
+start and resume), progress.csv (one row every eval_every steps),
 checkpoint.pt (everything needed to continue bit for bit) and, when finished, actor.pt (final actor weights).
 Checkpoints are taken at episode ends, so the environment's only state to save is its random generator. The one
 exception is the last checkpoint of a run that reaches total_steps mid-episode. Extending a finished run (--resume
@@ -28,7 +29,7 @@ import pandas as pd
 import torch
 
 from . import __version__
-from .agent import has_amx
+from .numerics import has_amx
 from .buffer import ReplayBuffer
 from .config import Config, ConfigError
 from .ddpg import DDPG
@@ -43,7 +44,7 @@ TIMING_COLUMNS = ["updates_per_s", "wall_time_s"]
 
 
 class TrainingDiverged(RuntimeError):
-    """A loss became NaN or infinite; the last good checkpoint is kept."""
+    """A loss or a weight became NaN or infinite; the last good checkpoint is kept."""
 
 
 class CheckpointError(RuntimeError):
@@ -473,8 +474,12 @@ def load_committed_actor(run_dir: str | Path, device: str = "cpu"):
     if not (run_dir / "actor.pt").exists():
         raise CheckpointError(f"{run_dir} holds no actor.pt; train it first (it is written when a run pauses or ends)")
     agent = _untrained_agent(run_dir, device)
-    payload = torch.load(run_dir / "actor.pt", map_location="cpu")
-    agent.actor.load_state_dict(payload["actor"])
+    try:
+        payload = torch.load(run_dir / "actor.pt", map_location="cpu")
+        agent.actor.load_state_dict(payload["actor"])
+    except Exception as e:  # a truncated or foreign file
+        raise CheckpointError(f"{run_dir / 'actor.pt'} cannot be read ({type(e).__name__}: {e}); it is corrupt. "
+                              "Restore it (git checkout) or retrain the run") from None
     return agent, int(payload["step"])
 
 

@@ -8,8 +8,8 @@ import pytest
 import torch
 
 from ddpg_sac_lite import ConfigError, EnvError, make_config, make_env
-from ddpg_sac_lite import agent as agent_module
-from ddpg_sac_lite.agent import denormals_flushed, flushes_denormals, has_amx
+from ddpg_sac_lite import numerics
+from ddpg_sac_lite.numerics import denormals_flushed, flushes_denormals, has_amx
 from ddpg_sac_lite.buffer import ReplayBuffer
 from ddpg_sac_lite.envs import ActionScaler
 from ddpg_sac_lite.train import Trainer, make_agent
@@ -238,7 +238,7 @@ def share_flushed_by_intra_op_threads() -> float:
     return ((denormals * 1.0) == 0).double().mean().item()
 
 
-@pytest.mark.skipif(agent_module._TEAM_CALLS is None, reason="torch's intra-op threads do not run on libgomp")
+@pytest.mark.skipif(not numerics.reaches_intra_op_threads(), reason="torch's intra-op threads do not run on libgomp")
 def test_update_flushes_denormals_on_every_intra_op_thread():
     """The flags belong to each thread, so with threads > 1 the worker threads must get them too."""
     threads = torch.get_num_threads()
@@ -260,7 +260,7 @@ def test_update_flushes_denormals_on_every_intra_op_thread():
         torch.set_num_threads(threads)
 
 
-@pytest.mark.skipif(agent_module._TEAM_CALLS is None, reason="torch's intra-op threads do not run on libgomp")
+@pytest.mark.skipif(not numerics.reaches_intra_op_threads(), reason="torch's intra-op threads do not run on libgomp")
 def test_denormals_flushed_restores_threads_dropped_inside_the_block():
     """A block that lowers the thread count still leaves every worker unflushed afterwards."""
     threads = torch.get_num_threads()
@@ -313,7 +313,7 @@ def test_denormal_weights_update_exactly_as_zeros(algo):
 
 
 def test_flush_warns_where_it_cannot_reach_the_intra_op_threads(monkeypatch):
-    monkeypatch.setattr(agent_module, "_TEAM_CALLS", None)
+    monkeypatch.setattr(numerics, "_TEAM_CALLS", None)
     with pytest.warns(UserWarning, match="flush_denormals reaches only the thread that calls update here"):
         make_agent(make_config("ddpg", "Pendulum-v1", "quick", threads=2), 3, 1)
     with warnings.catch_warnings():

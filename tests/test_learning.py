@@ -9,7 +9,7 @@ matmul inputs, on CPUs with AMX) to the same pass mark.
 import pytest
 
 from ddpg_sac_lite import make_config, train
-from ddpg_sac_lite.agent import has_amx
+from ddpg_sac_lite.numerics import has_amx
 from ddpg_sac_lite.evaluate import random_policy_return
 
 

@@ -59,3 +59,8 @@ def test_buffer_ring_sampling_and_state():
     other = ReplayBuffer(2, 1, capacity=5, seed=123)
     other.load_state_dict(buf.state_dict())
     assert all(torch.equal(x, y) for x, y in zip(buf.sample(8), other.sample(8)))
+
+
+def test_sampling_an_empty_buffer_is_a_clear_error():
+    with pytest.raises(ValueError, match="the replay buffer is empty"):
+        ReplayBuffer(2, 1, capacity=5, seed=0).sample(4)

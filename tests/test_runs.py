@@ -144,6 +144,30 @@ def test_plot_and_evaluate_bad_input(tmp_path, capsys):
     assert "is not valid JSON" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("override,message", [
+    ({"hidden_sizes": 256}, "hidden_sizes=256: expected a list of layer widths"),
+    ({"batch_size": "256"}, "batch_size='256': expected a value of type int"),
+    ({"batch_size": 2.5}, "batch_size=2.5: expected a value of type int"),
+    ({"tau": True}, "tau=True: expected a value of type float"),
+    ({"autotune_alpha": 1}, "autotune_alpha=1: expected a value of type bool"),
+])
+def test_a_value_of_the_wrong_type_is_a_config_error(override, message):
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace(".", r"\.")):
+        make_config("sac", "Pendulum-v1", "quick", **override)
+
+
+def test_verify_and_a_corrupt_actor(tmp_path, capsys):
+    """verify retrains no further than the run's config says; a corrupt actor.pt is a CheckpointError."""
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 900})
+    train(cfg, run_dir=tmp_path)
+    assert main(["verify", str(tmp_path), "--steps", "5000"]) == 2
+    assert "trains 900 steps, and verify retrains at most those; pass --steps 900 or less" in capsys.readouterr().err
+    (tmp_path / "checkpoint.pt").unlink()
+    (tmp_path / "actor.pt").write_bytes(b"not a checkpoint")
+    assert main(["evaluate", str(tmp_path)]) == 2
+    assert "actor.pt cannot be read" in capsys.readouterr().err
+
+
 def test_unknown_algo_is_rejected(capsys):
     with pytest.raises(SystemExit) as e:
         main(["train", "--algo", "ppo"])
