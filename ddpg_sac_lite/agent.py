@@ -55,7 +55,9 @@ class OffPolicyAgent(torch.nn.Module):
     def td_target(self, batch: Batch) -> torch.Tensor:
         raise NotImplementedError
 
-    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, dict]:
+    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The actor's loss and an auxiliary output, whatever after_actor_step needs from
+        the same forward pass (SAC: log pi of the sampled actions; DDPG: None)."""
         raise NotImplementedError
 
     def target_pairs(self) -> list[tuple[torch.nn.Module, torch.nn.Module]]:
@@ -112,18 +114,20 @@ class OffPolicyAgent(torch.nn.Module):
 
             # actor: climb the frozen critics, eq. (4) for DDPG, eq. (13) for SAC
             with self.autocast(), frozen(self.critic):
-                actor_loss, info = self.actor_loss(batch.obs)
+                actor_loss, aux = self.actor_loss(batch.obs)
             self._step(self.actor_optimizer, actor_loss)
-            self.after_actor_step(info)
+            extra_stats = self.after_actor_step(aux)
 
             for target, online in self.target_pairs():  # targets follow, eq. (5)
                 soft_update(target, online, self.config.tau)
         return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach(),
                 "q_mean": q.detach().mean(),
-                **{k: v.detach() for k, v in info.items()}}
+                **{k: v.detach() for k, v in extra_stats.items()}}
 
-    def after_actor_step(self, info: dict) -> None:
-        """Hook for SAC's temperature step."""
+    def after_actor_step(self, aux) -> dict[str, torch.Tensor]:
+        """Hook for SAC's temperature step, given actor_loss's auxiliary output; returns
+        statistics to log beside the losses."""
+        return {}
 
     @staticmethod
     def _step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:

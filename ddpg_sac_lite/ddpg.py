@@ -37,7 +37,7 @@ class DDPG(OffPolicyAgent):
         next_q = self.critic_target.min_q(b.next_obs, next_action)
         return td_target(b.reward, b.terminated, next_q, self.config.gamma)
 
-    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, dict]:
+    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, None]:
         """Eq. (4): ascend Q(s, mu_phi(s)); autograd applies the chain rule
         grad_a Q . grad_phi mu."""
         action = self.actor(obs)
@@ -45,7 +45,7 @@ class DDPG(OffPolicyAgent):
             q = self.critic(obs, action, first=1)[0]
         else:
             q = self.critic.min_q(obs, action)
-        return dpg_actor_loss(q), {}
+        return dpg_actor_loss(q), None
 
     def target_pairs(self):
         return [(self.critic_target, self.critic), (self.actor_target, self.actor)]

@@ -44,21 +44,19 @@ class SAC(OffPolicyAgent):
         next_value = soft_value(min_next_q, next_log_prob, self.alpha)
         return td_target(b.reward, b.terminated, next_value, self.config.gamma)
 
-    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, dict]:
+    def actor_loss(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Eq. (13): alpha log pi(f(eps; s)|s) - min_i Q_i(s, f(eps; s)), the action
         reparameterized by eq. (12)."""
         action, log_prob = self.actor.sample(obs)
         min_q = self.critic.min_q(obs, action)
-        return sac_policy_loss(log_prob, min_q, self.alpha), {"log_prob": log_prob}
+        return sac_policy_loss(log_prob, min_q, self.alpha), log_prob
 
-    def after_actor_step(self, info: dict) -> None:
-        log_prob = info.pop("log_prob")
-        # a one-sample estimate of H(pi(.|s))
-        info["entropy"] = -log_prob.detach().mean()
+    def after_actor_step(self, log_prob: torch.Tensor) -> dict[str, torch.Tensor]:
         if self.config.autotune_alpha:
             loss = temperature_loss(self.log_alpha, log_prob, self.target_entropy)
             self._step(self.alpha_optimizer, loss)
-        info["alpha"] = self.alpha
+        # a one-sample estimate of H(pi(.|s)), and the temperature after its step
+        return {"entropy": -log_prob.detach().mean(), "alpha": self.alpha}
 
     def explore(self, obs: torch.Tensor) -> torch.Tensor:
         return self.actor.sample(obs, with_log_prob=False)[0]
