@@ -112,7 +112,7 @@ class Config:
                 raise ConfigError(f"{f.name}={d[f.name]!r}: expected {_type_name(f)}")
         d = dict(d)
         if "hidden_sizes" in d:
-            d["hidden_sizes"] = tuple(d["hidden_sizes"])
+            d["hidden_sizes"] = tuple(int(h) for h in d["hidden_sizes"])  # numpy ints too
         return cls(**d)
 
     @classmethod
