@@ -5,12 +5,17 @@ import argparse
 import json
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
-from .config import ALGOS, PRESETS, ConfigError, make_config, parse_overrides
-from .envs import EnvError
-from .train import CheckpointError, TrainingDiverged, checkpoint_lost
+import numpy as np
+
+from .config import ALGOS, PRESETS, Config, ConfigError, make_config, parse_overrides
+from .envs import EnvError, make_env
+from .evaluate import evaluate
+from .train import (TIMING_COLUMNS, CheckpointError, TrainingDiverged, checkpoint_lost, load_agent, load_run,
+                    train)
 
 
 def _train_args(p: argparse.ArgumentParser) -> None:
@@ -69,7 +74,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_train(args) -> int:
-    from .train import train
     overrides = parse_overrides(args.overrides)
     for field, flag, value in [("seed", "--seed", args.seed), ("total_steps", "--steps", args.steps),
                                ("device", "--device", args.device)]:
@@ -89,10 +93,6 @@ def cmd_train(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from .config import Config
-    from .envs import make_env
-    from .evaluate import evaluate
-    from .train import load_agent, load_run
     meta, _ = load_run(args.run_dir)
     agent = load_agent(args.run_dir)
     result = evaluate(agent, make_env(meta["config"]["env_id"]), args.episodes, args.seed,
@@ -108,12 +108,6 @@ def cmd_evaluate(args) -> int:
 
 def cmd_verify(args) -> int:
     """Same seed, same config, same machine type: the retrained rows must equal the stored ones (timings aside)."""
-    import tempfile
-
-    import numpy as np
-
-    from .config import Config
-    from .train import TIMING_COLUMNS, load_run, train
     meta, stored = load_run(args.run_dir)
     total = Config.from_run(meta["config"]).total_steps
     if args.steps > total:
