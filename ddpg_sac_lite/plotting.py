@@ -42,8 +42,16 @@ def plot_curves(ax, groups: dict[str, list[pd.DataFrame]], column: str, ylabel: 
         if len(histories) > 1:
             ax.fill_between(steps, lo, hi, color=line.get_color(), alpha=0.25, linewidth=0)
     ax.set_xlabel("environment steps")
+    ax.xaxis.set_major_formatter(_steps_label)
     ax.set_ylabel(ylabel or column.replace("_", " "))
     ax.grid(alpha=0.3)
+
+
+def _steps_label(steps: float, _position=None) -> str:
+    """A step count as 250k or 1M: full numbers overlap on a narrow panel."""
+    if steps >= 1e6:
+        return f"{steps / 1e6:g}M"
+    return f"{steps / 1e3:g}k" if steps else "0"
 
 
 def plot_runs(run_dirs: list[str | Path], out: str | Path | None = None,
@@ -85,6 +93,7 @@ def live_plot(columns=("train_return", "test_return"), every: int = 1):
         for column in columns:
             ax.plot(frame["step"], frame[column], marker="o", label=column.replace("_", " "))
         ax.set_xlabel("environment steps")
+        ax.xaxis.set_major_formatter(_steps_label)
         ax.set_ylabel(", ".join(c.replace("_", " ") for c in columns))
         ax.grid(alpha=0.3)
         ax.legend()
