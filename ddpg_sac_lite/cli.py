@@ -74,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_train(args) -> int:
-    overrides = parse_overrides(args.overrides)
+    overrides = parse_overrides(RUN_SETTINGS + args.overrides)
     for field, flag, value in [("seed", "--seed", args.seed), ("total_steps", "--steps", args.steps),
                                ("device", "--device", args.device)]:
         if value is None:
@@ -180,16 +180,21 @@ def print_status(runs: list[tuple[str, int, Path]], total_steps: int) -> list[di
     return rows
 
 
+RUN_SETTINGS = ["threads=1"]
+"""The --set values every reproduce run starts with, before the user's: one thread each, as --jobs runs share the
+cores."""
+
+
 def cmd_reproduce(args) -> int:
     out = Path(args.out)
     runs = [(algo, seed, out / algo / f"seed{seed}") for algo in args.algos for seed in args.seeds]
     # fail before starting anything: each run's config as its train command will build it
-    overrides = parse_overrides(args.overrides)
+    overrides = parse_overrides(RUN_SETTINGS + args.overrides)
     for field, flag in [("seed", "--seeds"), ("total_steps", "--steps")]:
         if field in overrides:
             raise ConfigError(f"--set {field}: reproduce sets {field} of each run from {flag}; use {flag}")
     for algo in args.algos:
-        make_config(algo, args.env, "paper", **{"threads": 1, **overrides})
+        make_config(algo, args.env, "paper", **overrides)
     if args.jobs < 1:
         raise ConfigError(f"--jobs {args.jobs}: at least one run must train at a time, e.g. --jobs 2")
     if args.every is not None and args.every < 1:
@@ -229,8 +234,8 @@ def _advance(todo: list[tuple[str, int, Path]], args, pause_at: int | None) -> i
             algo, seed, d = todo.pop(0)
             cmd = [sys.executable, "-m", "ddpg_sac_lite", "train", "--algo", algo, "--env", args.env,
                    "--preset", "paper", "--steps", str(args.steps), "--seed", str(seed), "--run-dir", str(d),
-                   "--resume", "--no-progress", "--set", "threads=1"]
-            for pair in args.overrides:
+                   "--resume", "--no-progress"]
+            for pair in RUN_SETTINGS + args.overrides:
                 cmd += ["--set", pair]
             if pause_at:
                 cmd += ["--pause-at", str(pause_at)]
