@@ -134,3 +134,31 @@ def test_readme_benchmark_history_is_the_recorded_one():
         if ratios:
             ranges.append((min(ratios), max(ratios)))
     assert (float(low), float(high)) in ranges, ranges
+
+
+def test_readme_verdicts_follow_the_data():
+    """The words README puts around its numbers (short of 2x and of 4x, out of reach, no difference detected), which
+    a new CSV could make false while every number around them still matches."""
+    from ddpg_sac_lite.stats import difference_ci
+
+    text = " ".join((ROOT / "README.md").read_text().split())
+    bench = pd.read_csv(ROOT / "benchmarks" / "throughput.csv")
+    best = bench.groupby("precision")["ratio"].max()
+    assert "short of this project's goal of 2x" in text and best["fp32"] < 2
+    assert "Both lower-precision paths fall short of their goal of 4x" in text and best[["bf16", "bf32"]].max() < 4
+    sac = bench[(bench["threads"] == 1) & (bench["precision"] == "fp32")].set_index("algo").loc["sac"]
+    floor = 1e3 * sac["gflop_per_update"] / sac["peak"]
+    left_at_2x = 1e3 / (2 * sac["sb3"]) - floor - sac["fixed_ms"]
+    assert "the 2x target is out of reach" in text and left_at_2x < 1e3 / sac["ours"] - floor - sac["fixed_ms"]
+
+    walker = pd.read_csv(ROOT / "benchmarks" / "precision_walker2d.csv")
+    lower = walker[walker["set"].isin(["bf16", "bf32"])]
+    assert "neither bf16 nor bf32 shows a difference from fp32 that three seeds can detect" in text
+    assert set(lower["algo"]) == {"ddpg", "twin-ddpg", "sac"} and lower["interval_holds_0"].all()
+    pendulum = pd.read_csv(ROOT / "benchmarks" / "precision_learning.csv")
+    for (algo, precision), runs in pendulum[pendulum["precision"] != "fp32"].groupby(["algo", "precision"]):
+        fp32 = pendulum[(pendulum["algo"] == algo) & (pendulum["precision"] == "fp32")]
+        _, lo, hi = difference_ci(fp32["final_test_return"].to_numpy(), runs["final_test_return"].to_numpy())
+        assert lo < 0 < hi, (algo, precision)
+    flushed = walker[walker["set"] == "fp32 flushed"]
+    assert "No difference in learning is detected" in text and len(flushed) and flushed["interval_holds_0"].all()
