@@ -24,6 +24,8 @@ html:
 sphinx:
   config:
     bibtex_reference_style: author_year
+    # numbered entries on the References page; the text cites by author and year
+    bibtex_default_style: plain
     mathjax_path: mathjax/tex-chtml.js
     # not a folder named _static: Jupyter Book would add every .js file in it to every page
     html_static_path: [_vendor, _theme]

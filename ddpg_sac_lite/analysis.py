@@ -350,7 +350,7 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
         about_double = (1.5, 2.5)  # "about doubles": within a quarter of a factor of 2
         holds = (None if np.isnan(ratio) or one_seed else True if about_double[0] <= lo and hi <= about_double[1]
                  else False if hi < about_double[0] or lo > about_double[1] else None)
-        add("the double-Q trick about doubles DDPG's return",
+        add('the double-Q trick "about doubles" DDPG\'s return (twin DDPG / DDPG near 2)',
             f"twin / DDPG = {ratio:.2f} [{lo:.2f}, {hi:.2f}]" if not np.isnan(ratio) else "DDPG's return is not positive",
             holds, f"its interval lies {'above' if lo > about_double[1] else 'below'} {about_double[0]}-{about_double[1]}",
             "the ratio is undefined, DDPG's return not being positive" if np.isnan(ratio)
@@ -389,12 +389,15 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
     gaps = {a: test[a] - train[a] for a in groups}  # paired by seed
     signs = {a: _above_value(g, 0.0) for a, g in gaps.items()}
     add("test return above training return for every algorithm",
-        ", ".join(f"{a} {g.mean():+.0f}" for a, g in gaps.items()), all_of(signs.values()),
+        "mean over seeds of test - training return: "
+        + ", ".join(f"{a} {g.mean():+.0f}" for a, g in gaps.items()), all_of(signs.values()),
         failing(signs, "test below training return for {}"),
         failing(signs, "the interval of test - training return holds 0 for {}", outcome=None))
     if "sac" in have and len(have) > 1:
         smaller = {a: _above(np.abs(gaps[a]), np.abs(gaps["sac"])) for a in gaps if a != "sac"}
-        add("the train-test gap is smallest for SAC", ", ".join(f"{a} {np.abs(g).mean():.0f}" for a, g in gaps.items()),
+        add("the train-test gap is smallest for SAC",
+            "mean over seeds of |test - training return|: "
+            + ", ".join(f"{a} {np.abs(g).mean():.0f}" for a, g in gaps.items()),
             all_of(smaller.values()), failing(smaller, "a smaller gap for {}"),
             failing(smaller, "cannot separate SAC's gap from that of {}", outcome=None))
     if "ddpg" in have:
@@ -407,6 +410,6 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
                  "the return still climbs": None if np.isnan(ra).any() else _above_value(-ra, -stalled_below)}
         add("DDPG's actor loss keeps falling while its return stalls",
             f"second-half slopes per 100k steps, mean over seeds: actor loss {la.mean():+.1f}, "
-            f"test return {ra.mean():+.0f} (a stall: below {stalled_below:+.0f})",
+            f"test return {ra.mean():+.0f} (a stall: below {stalled_below:+.0f}, a tenth of DDPG's final return)",
             all_of(stall.values()), failing(stall), failing(stall, "cannot tell whether {}", outcome=None))
     return pd.DataFrame(out)
