@@ -1,9 +1,11 @@
 """Does torch.compile make the update faster on this CPU? Eager against compiled, side by side in one process.
 
-For each algorithm (Walker2d-v4, batch 256, the paper's network sizes, fp32, one thread), three agents built
+For each algorithm (Walker2d-v4, batch 256, the paper's network sizes, fp32, one thread), five agents built
 alike from one seed: eager; each network compiled (`torch.compile(module)` for the actor, the critics and their
-targets); and the whole `agent.update` compiled. Their updates/s are timed alternately over several
-repetitions, after a warm-up that includes the compilation, whose time is printed apart.
+targets); the whole `agent.update` compiled; and both compiled variants again with inductor's C++ wrapper
+(`options={"cpp_wrapper": True}`), which calls each compiled graph's kernels from generated C++ instead of
+Python, the part of a small graph's cost that eager does not pay. Their updates/s are timed alternately over
+several repetitions, after a warm-up that includes the compilation, whose time is printed apart.
 
     python benchmarks/compile_check.py [--algos sac] [--reps 5] [--updates 200] [--out benchmarks/compile_check.csv]
 
@@ -24,10 +26,19 @@ from throughput import FILL, VARIANTS, ours, timed, walker_transitions
 from ddpg_sac_lite.train import git_commit, machine_info
 
 
-def compile_networks(agent) -> None:
+VARIANTS_COMPILED = {"compiled networks": ("networks", {}), "compiled update": ("update", {}),
+                     "compiled networks, C++ wrapper": ("networks", {"cpp_wrapper": True}),
+                     "compiled update, C++ wrapper": ("update", {"cpp_wrapper": True})}
+"""variant -> (what is compiled, inductor options)"""
+
+
+def compile_agent(agent, what: str, options: dict) -> None:
+    if what == "update":
+        agent.update = torch.compile(agent.update, options=options)
+        return
     for name in ["actor", "critic", "critic_target", "actor_target"]:
         if hasattr(agent, name):
-            setattr(agent, name, torch.compile(getattr(agent, name)))
+            setattr(agent, name, torch.compile(getattr(agent, name), options=options))
 
 
 def main() -> None:
@@ -46,12 +57,10 @@ def main() -> None:
     rows = []
     for algo in args.algos:
         runs, compile_s = {}, {}
-        for variant in ["eager", "compiled networks", "compiled update"]:
+        for variant in ["eager", *VARIANTS_COMPILED]:
             run, agent, _ = ours(algo, data, "fp32")
-            if variant == "compiled networks":
-                compile_networks(agent)
-            elif variant == "compiled update":
-                agent.update = torch.compile(agent.update)
+            if variant != "eager":
+                compile_agent(agent, *VARIANTS_COMPILED[variant])
             start = time.perf_counter()
             run(3)  # the first calls compile
             compile_s[variant] = time.perf_counter() - start
@@ -65,7 +74,7 @@ def main() -> None:
             med = statistics.median(v)
             rows.append({"algo": algo, "variant": k, "updates_per_s": med, "vs_eager": med / eager,
                          "first_3_updates_s": compile_s[k], "threads": args.threads})
-            print(f"  {algo:12s} {k:18s} {med:6.1f} upd/s  ({med / eager:.2f}x eager; first 3 updates, "
+            print(f"  {algo:12s} {k:30s} {med:6.1f} upd/s  ({med / eager:.2f}x eager; first 3 updates, "
                   f"with compilation: {compile_s[k]:.0f} s)")
     table = pd.DataFrame(rows).assign(cpu=info["cpu"], cores=info["cpu_count"], torch=info["torch"],
                                       commit=git_commit(), date=time.strftime("%Y-%m-%d"))
