@@ -373,7 +373,7 @@ class Trainer:
         st.window_returns.append(self.episode_return)
         self._check_finite()
         if bar is not None:
-            bar.set_postfix(episode_return=f"{self.episode_return:.0f}", updates_per_s=self._ups(), refresh=False)
+            bar.set_postfix(episode_return=f"{self.episode_return:.0f}", updates_per_s=f"{self._updates_per_s():.0f}", refresh=False)
 
     def _progress_bar(self):
         if not self.progress_bar:
@@ -384,9 +384,10 @@ class Trainer:
     def _update_wall_time(self) -> None:
         self.state.wall_time_s = self._wall_at_start + time.perf_counter() - self._session_start
 
-    def _ups(self) -> str:
+    def _updates_per_s(self) -> float:
+        """Gradient updates per second of update time in the current logging window (NaN before the first)."""
         st = self.state
-        return f"{st.window_updates / st.window_update_time:.0f}" if st.window_update_time > 0 else "-"
+        return st.window_updates / st.window_update_time if st.window_update_time > 0 else float("nan")
 
     def _check_finite(self) -> None:
         """Stop on a NaN/Inf loss: one host sync per episode end and per progress row, not per update."""
@@ -416,7 +417,7 @@ class Trainer:
                "actor_loss": stats.get("actor_loss", float("nan")), "q_mean": stats.get("q_mean", float("nan")),
                "alpha": stats.get("alpha", float("nan")), "entropy": stats.get("entropy", float("nan")),
                "updates": st.updates,
-               "updates_per_s": st.window_updates / st.window_update_time if st.window_update_time else float("nan"),
+               "updates_per_s": self._updates_per_s(),
                "wall_time_s": st.wall_time_s}
         self.history.append(row)
         st.rows += 1
