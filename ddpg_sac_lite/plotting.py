@@ -81,8 +81,9 @@ def plot_runs(run_dirs: list[str | Path], out: str | Path | None = None,
     return fig
 
 
-def live_plot(columns=("train_return", "test_return"), every: int = 1):
-    """A train() callback that redraws the learning curves in a notebook after every `every` progress rows."""
+def live_plot(columns=("train_return", "test_return"), every: int = 1, title: str | None = None):
+    """A train() callback that redraws the learning curves in a notebook after every `every` progress rows, under
+    `title` (e.g. the algorithm and environment) if given."""
     import matplotlib.pyplot as plt
     from IPython.display import clear_output, display
     rows: list[dict] = []
@@ -100,6 +101,8 @@ def live_plot(columns=("train_return", "test_return"), every: int = 1):
         ax.set_ylabel(", ".join(c.replace("_", " ") for c in columns))
         ax.grid(alpha=0.3)
         ax.legend()
+        if title:
+            ax.set_title(title)
         clear_output(wait=True)
         display(fig)
         plt.close(fig)
