@@ -1,11 +1,12 @@
 """Does torch.compile make the update faster on this CPU? Eager against compiled, side by side in one process.
 
 For each algorithm (Walker2d-v4, batch 256, the paper's network sizes, fp32, one thread), five agents built
-alike from one seed: eager; each network compiled (`torch.compile(module)` for the actor, the critics and their
-targets); the whole `agent.update` compiled; and both compiled variants again with inductor's C++ wrapper
+alike from one seed: eager; each network compiled (`torch.compile` of the `forward` of the actor, the critics and
+their targets, and of SAC's `actor.sample`); the whole `agent.update` compiled; and both compiled variants again with inductor's C++ wrapper
 (`options={"cpp_wrapper": True}`), which calls each compiled graph's kernels from generated C++ instead of
-Python, the part of a small graph's cost that eager does not pay. Their updates/s are timed alternately over
-several repetitions, after a warm-up that includes the compilation, whose time is printed apart.
+generated Python. Their updates/s are timed alternately over several repetitions, after a warm-up that includes
+the compilation, whose time is printed apart (the variants compile one after another in one process, so a later
+one can reuse kernels an earlier one built: those times are not comparable between variants).
 
     python benchmarks/compile_check.py [--algos sac] [--reps 5] [--updates 200] [--out benchmarks/compile_check.csv]
 
@@ -36,9 +37,14 @@ def compile_agent(agent, what: str, options: dict) -> None:
     if what == "update":
         agent.update = torch.compile(agent.update, options=options)
         return
+    # each network's methods are compiled in place, so that every call reaches compiled code: min_q calls
+    # self(...), and SAC's update calls actor.sample, neither of which a torch.compile(module) wrapper would see
     for name in ["actor", "critic", "critic_target", "actor_target"]:
-        if hasattr(agent, name):
-            setattr(agent, name, torch.compile(getattr(agent, name), options=options))
+        module = getattr(agent, name, None)
+        if module is not None:
+            module.forward = torch.compile(module.forward, options=options)
+            if hasattr(module, "sample"):
+                module.sample = torch.compile(module.sample, options=options)
 
 
 def main() -> None:
