@@ -373,7 +373,9 @@ class Trainer:
         st.window_returns.append(self.episode_return)
         self._check_finite()
         if bar is not None:
-            bar.set_postfix(episode_return=f"{self.episode_return:.0f}", updates_per_s=f"{self._updates_per_s():.0f}", refresh=False)
+            rate = self._updates_per_s()  # NaN before the first update
+            bar.set_postfix(episode_return=f"{self.episode_return:.0f}",
+                            updates_per_s="-" if np.isnan(rate) else f"{rate:.0f}", refresh=False)
 
     def _progress_bar(self):
         if not self.progress_bar:

@@ -149,13 +149,23 @@ def test_readme_verdicts_follow_the_data():
     sac = bench[(bench["threads"] == 1) & (bench["precision"] == "fp32")].set_index("algo").loc["sac"]
     floor = 1e3 * sac["gflop_per_update"] / sac["peak"]
     left_at_2x = 1e3 / (2 * sac["sb3"]) - floor - sac["fixed_ms"]
-    assert "the 2x target is out of reach" in text and left_at_2x < 1e3 / sac["ours"] - floor - sac["fixed_ms"]
+    # "out of reach": what twice SB3's speed leaves for the rest of an update is a small part of what it takes
+    assert "the 2x target is out of reach" in text and left_at_2x < 0.1 * (1e3 / sac["ours"] - floor - sac["fixed_ms"])
 
     walker = pd.read_csv(ROOT / "benchmarks" / "precision_walker2d.csv")
     lower = walker[walker["set"].isin(["bf16", "bf32"])]
-    assert "neither bf16 nor bf32 shows a difference from fp32 that three seeds can detect" in text
+    assert "neither bf16 nor bf32 shows a difference from fp32 that three seeds can detect, on Walker2d-v4 at 300k" in text
     assert set(lower["algo"]) == {"ddpg", "twin-ddpg", "sac"} and lower["interval_holds_0"].all()
+    assert set(lower["seeds"]) == {"3 / 3"} and set(lower["step"]) == {300_000}
     pendulum = pd.read_csv(ROOT / "benchmarks" / "precision_learning.csv")
+    assert "on Pendulum-v1 (SAC and DDPG; one bf16 DDPG seed ended worse)" in text
+    assert set(pendulum["algo"]) == {"sac", "ddpg"} and set(pendulum.groupby(["algo", "precision"]).size()) == {3}
+    # "ended worse": further below its algorithm's worst fp32 seed than the fp32 seeds spread; exactly one run does,
+    # a bf16 DDPG one
+    fp32 = pendulum[pendulum["precision"] == "fp32"].groupby("algo")["final_test_return"]
+    worse_than = pendulum["algo"].map(fp32.min() - (fp32.max() - fp32.min()))
+    worse = pendulum[(pendulum["precision"] != "fp32") & (pendulum["final_test_return"] < worse_than)]
+    assert list(zip(worse["algo"], worse["precision"])) == [("ddpg", "bf16")]
     for (algo, precision), runs in pendulum[pendulum["precision"] != "fp32"].groupby(["algo", "precision"]):
         fp32 = pendulum[(pendulum["algo"] == algo) & (pendulum["precision"] == "fp32")]
         _, lo, hi = difference_ci(fp32["final_test_return"].to_numpy(), runs["final_test_return"].to_numpy())
