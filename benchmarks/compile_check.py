@@ -2,9 +2,9 @@
 
 For each algorithm (Walker2d-v4, batch 256, the paper's network sizes, fp32, one thread), five agents built
 alike from one seed: eager; each network compiled (`torch.compile` of the `forward` of the actor, the critics and
-their targets, and of SAC's `actor.sample`); the whole `agent.update` compiled; and both compiled variants again with inductor's C++ wrapper
-(`options={"cpp_wrapper": True}`), which calls each compiled graph's kernels from generated C++ instead of
-generated Python. Their updates/s are timed alternately over several repetitions, after a warm-up that includes
+their targets, and of SAC's `actor.sample`); the whole `agent.update` compiled; and both compiled variants again
+with inductor's C++ wrapper (`options={"cpp_wrapper": True}`), which calls each compiled graph's kernels from
+generated C++ instead of generated Python. Their updates/s are timed alternately over several repetitions, after a warm-up that includes
 the compilation, whose time is printed apart (the variants compile one after another in one process, so a later
 one can reuse kernels an earlier one built: those times are not comparable between variants).
 

@@ -167,8 +167,8 @@ def test_readme_verdicts_follow_the_data():
     worse = pendulum[(pendulum["precision"] != "fp32") & (pendulum["final_test_return"] < worse_than)]
     assert list(zip(worse["algo"], worse["precision"])) == [("ddpg", "bf16")]
     for (algo, precision), runs in pendulum[pendulum["precision"] != "fp32"].groupby(["algo", "precision"]):
-        fp32 = pendulum[(pendulum["algo"] == algo) & (pendulum["precision"] == "fp32")]
-        _, lo, hi = difference_ci(fp32["final_test_return"].to_numpy(), runs["final_test_return"].to_numpy())
+        base = pendulum[(pendulum["algo"] == algo) & (pendulum["precision"] == "fp32")]
+        _, lo, hi = difference_ci(base["final_test_return"].to_numpy(), runs["final_test_return"].to_numpy())
         assert lo < 0 < hi, (algo, precision)
     flushed = walker[walker["set"] == "fp32 flushed"]
     assert "No difference in learning is detected" in text and len(flushed) and flushed["interval_holds_0"].all()
