@@ -129,7 +129,11 @@ def common_step(groups: dict[str, list[pd.DataFrame]]) -> int:
     return int(min(h["step"].max() for hs in groups.values() for h in hs))
 
 
-def window_mean(history: pd.DataFrame, column: str, until: int, last: int = 5) -> float:
+FINAL_EVALS = 5
+"""A run's final value of a column: the mean of its last FINAL_EVALS progress rows up to the compared step."""
+
+
+def window_mean(history: pd.DataFrame, column: str, until: int, last: int = FINAL_EVALS) -> float:
     """Mean of the column over the last `last` rows up to step `until` (an average, not one noisy point)."""
     rows = history[history["step"] <= until].tail(last)
     return float(rows[column].mean())

@@ -451,7 +451,8 @@ def train(config: Config, run_dir: str | Path | None = None, callback: Callable[
     """Train one agent. Returns (agent, history): the trained agent and a DataFrame of the progress rows.
 
     With run_dir, writes config.json, progress.csv and checkpoints there; resume=True continues the run found there
-    (a finished run is returned as it is, unless config.total_steps is larger: then the run is extended). callback(row) is called after every progress row, e.g. to plot live.
+    (a finished run is returned as it is, unless config.total_steps is larger: then the run is extended).
+    callback(row) is called after every progress row, e.g. to plot live.
     pause_at: see Trainer.run.
     """
     return Trainer(config, run_dir, resume, callback, progress_bar).run(pause_at)
