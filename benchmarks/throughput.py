@@ -7,7 +7,7 @@ GFLOP/s against a measured matmul peak and the fixed cost of one update (its tim
 products cost almost nothing), and writes the rows to a CSV (--out).
 
     pip install -r requirements-bench.txt
-    python benchmarks/throughput.py [--reps 5] [--updates 300] [--threads 1 2] [--precision fp32 bf16 bf32]
+    python benchmarks/throughput.py [--reps 5] [--updates 300] [--threads 1 2] [--precision fp32 bf16 bf32] [--append]
 
 The peers: SAC <-> SB3 SAC with a fixed entropy coefficient 0.5; DDPG <-> SB3 DDPG; twin DDPG <-> SB3 DDPG with
 n_critics=2 (SB3's DDPG is its TD3 with policy_delay=1 and no target smoothing, so it does the same work).
@@ -137,6 +137,9 @@ def main() -> None:
     p.add_argument("--algos", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
     p.add_argument("--out", default=str(Path(__file__).with_suffix(".csv")),
                    help="where to write the rows (default: benchmarks/throughput.csv, the committed result)")
+    p.add_argument("--append", action="store_true",
+                   help="add the rows to those already in --out instead of replacing them: for a precision or thread "
+                        "count measured with other --updates or --reps, such as bf16 on a CPU that emulates it")
     args = p.parse_args()
     warnings.filterwarnings("ignore")
     info = machine_info()
@@ -176,6 +179,8 @@ def main() -> None:
     out = Path(args.out)
     table = pd.DataFrame(rows).assign(cpu=info["cpu"], cores=info["cpu_count"], torch=info["torch"],
                                       commit=git_commit(), date=time.strftime("%Y-%m-%d"))
+    if args.append and out.exists():
+        table = pd.concat([pd.read_csv(out), table], ignore_index=True)
     table.to_csv(out, index=False)
     print(f"\nwrote {out}")
     print("\n| threads | algorithm | precision | ddpg_sac_lite (updates/s) | SB3 2.9.2 (updates/s) | ratio |")
