@@ -17,7 +17,13 @@ from .buffer import Batch
 from .config import Config
 from .losses import bellman_loss, soft_update
 from .networks import CriticEnsemble, frozen
-from .numerics import bf16_matmul_inputs, denormals_flushed, has_amx, reaches_intra_op_threads
+from .numerics import (bf16_matmul_inputs, denormals_flushed, has_amx, has_bf16_matmul,
+                       reaches_intra_op_threads)
+
+
+class UpdateSettingWarning(UserWarning):
+    """A setting of the update (precision, flush_denormals) that does not do here what it
+    is for; it concerns training only, since acting and evaluation run in plain fp32."""
 
 
 class OffPolicyAgent(torch.nn.Module):
@@ -39,12 +45,20 @@ class OffPolicyAgent(torch.nn.Module):
                                            config.critic_weight_decay)
         if config.precision == "bf32" and not has_amx():
             warnings.warn("precision='bf32' rounds matrix inputs to bf16 only on CPUs with AMX;"
-                          " this CPU has none, so the updates run in plain fp32")
+                          " this CPU has none, so the updates run in plain fp32",
+                          UpdateSettingWarning)
+        on_cpu = config.device == "cpu" or (config.device == "auto"
+                                            and not torch.cuda.is_available())
+        if config.precision == "bf16" and on_cpu and not has_bf16_matmul():
+            warnings.warn("precision='bf16' on a CPU without bf16 matrix instructions (AMX or"
+                          " AVX512-BF16): torch emulates the bf16 products, and the updates run"
+                          " many times slower than in fp32; choose precision='fp32' here",
+                          UpdateSettingWarning)
         if config.flush_denormals and config.threads > 1 and not reaches_intra_op_threads():
             warnings.warn("flush_denormals reaches only the thread that calls update here:"
                           " torch's intra-op threads do not run on libgomp, so they keep"
                           " their own flags, and a trained DDPG can update faster with"
-                          " threads=1")
+                          " threads=1", UpdateSettingWarning)
 
     @staticmethod
     def _adam(params, lr: float, weight_decay: float) -> torch.optim.Adam:

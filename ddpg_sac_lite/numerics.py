@@ -20,6 +20,13 @@ def has_amx() -> bool:
     return bool(getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)())
 
 
+def has_bf16_matmul() -> bool:
+    """Whether this CPU multiplies bf16 matrices in hardware (AMX or AVX512-BF16);
+    without either, torch emulates bf16 products, far more slowly than fp32 ones."""
+    avx512_bf16 = getattr(torch.cpu, "_is_avx512_bf16_supported", lambda: False)()
+    return has_amx() or bool(avx512_bf16)
+
+
 @contextlib.contextmanager
 def bf16_matmul_inputs():
     """oneDNN's bf32 mode for the fp32 matrix products run inside the block.

@@ -29,6 +29,7 @@ import pandas as pd
 import torch
 
 from . import __version__
+from .agent import UpdateSettingWarning
 from .numerics import has_amx
 from .buffer import ReplayBuffer
 from .config import Config, ConfigError
@@ -488,7 +489,10 @@ def _untrained_agent(run_dir: Path, device: str):
     meta, _ = load_run(run_dir)
     config = Config.from_run(meta["config"]).replace(device=device)
     env = make_env(config.env_id)
-    agent = make_agent(config, env.observation_space.shape[0], env.action_space.shape[0])
+    with warnings.catch_warnings():
+        # a loaded agent is for acting and evaluation, which no update setting touches
+        warnings.simplefilter("ignore", UpdateSettingWarning)
+        agent = make_agent(config, env.observation_space.shape[0], env.action_space.shape[0])
     env.close()
     return agent.to(resolve_device(device))
 

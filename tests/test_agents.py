@@ -409,6 +409,22 @@ def test_bf32_warns_where_it_would_compute_plain_fp32(monkeypatch):
         make_agent(make_config("sac", "Pendulum-v1", "quick", precision="bf32"), 3, 1)
 
 
+def test_bf16_warns_on_a_cpu_that_emulates_it(monkeypatch):
+    """Without AMX or AVX512-BF16, bf16 autocast ran at 0.07-0.10x SB3's speed on an AMD EPYC
+    (benchmarks/throughput_amd_epyc.csv): the package says so when such an agent is built."""
+    import ddpg_sac_lite.agent as agent_module
+    monkeypatch.setattr(agent_module, "has_bf16_matmul", lambda: False)
+    with pytest.warns(UserWarning, match="precision='bf16' on a CPU without bf16 matrix instructions"):
+        make_agent(make_config("sac", "Pendulum-v1", "quick", precision="bf16"), 3, 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # fp32 is not emulated anywhere
+        make_agent(make_config("sac", "Pendulum-v1", "quick", precision="fp32"), 3, 1)
+    monkeypatch.setattr(agent_module, "has_bf16_matmul", lambda: True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_agent(make_config("ddpg", "Pendulum-v1", "quick", precision="bf16"), 3, 1)
+
+
 def test_bf32_is_for_the_cpu():
     with pytest.raises(ConfigError, match="precision='bf32' is oneDNN's mode for CPU matrix products, so it needs "
                                           "device='cpu', not device='cuda'; on a GPU choose precision='bf16'"):
@@ -460,3 +476,20 @@ def test_updates_start_after_the_warm_up_and_come_every_update_every_steps():
     _, history = train(cfg)
     # steps 204, 208, ..., 500 and then on to 1000
     assert history["updates"].tolist() == [(500 - 204) // 4 + 1, (1000 - 204) // 4 + 1]
+
+
+def test_a_loaded_agent_does_not_warn_about_its_update_settings(tmp_path, monkeypatch):
+    """Loading a run's agent to act or evaluate (the book renders the committed actors) says nothing about
+    settings that only the update uses, while building the same agent to train still warns."""
+    import ddpg_sac_lite.agent as agent_module
+    from ddpg_sac_lite import train
+    from ddpg_sac_lite.train import load_committed_actor
+    config = make_config("sac", "Pendulum-v1", "quick", precision="bf16", total_steps=300, warmup_steps=100,
+                         eval_every=300, eval_episodes=1)
+    train(config, run_dir=tmp_path)
+    monkeypatch.setattr(agent_module, "has_bf16_matmul", lambda: False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_committed_actor(tmp_path)
+    with pytest.warns(agent_module.UpdateSettingWarning, match="precision='bf16' on a CPU without"):
+        make_agent(config, 3, 1)

@@ -9,11 +9,13 @@ from ddpg_sac_lite import analysis
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_readme_performance_table_is_throughput_csv():
-    bench = pd.read_csv(ROOT / "benchmarks" / "throughput.csv")
+def test_readme_performance_tables_are_the_throughput_csvs():
+    """README's two speed tables, in order: benchmarks/throughput.csv, then the second CPU's."""
+    bench = pd.concat([pd.read_csv(ROOT / "benchmarks" / name)
+                       for name in ["throughput.csv", "throughput_amd_epyc.csv"]], ignore_index=True)
     rows = re.findall(r"^\| (\d) \| ([a-z0-9-]+) \| (fp32|bf16|bf32) \| (\d+) \| (\d+) \| ([0-9.]+)x \|$",
                       (ROOT / "README.md").read_text(), flags=re.M)
-    assert len(rows) == len(bench), "README's table and benchmarks/throughput.csv have different rows"
+    assert len(rows) == len(bench), "README's tables and the throughput CSVs have different rows"
     for (threads, algo, precision, ours, sb3, ratio), (_, row) in zip(rows, bench.iterrows()):
         assert (int(threads), algo, precision) == (row["threads"], row["algo"], row["precision"])
         assert (int(ours), int(sb3), float(ratio)) == (round(row["ours"]), round(row["sb3"]), round(row["ratio"], 2))
@@ -57,6 +59,34 @@ def test_readme_performance_summary_is_throughput_csv():
     assert f"run at {share.min():.0%}-{share.max():.0%} of the machine's matmul peak".replace("%-", "-") in text
     bf32_sac = bench[(bench["threads"] == 1) & (bench["precision"] == "bf32")].set_index("algo").loc["sac"]
     assert f"falls from {floor:.1f} to {1e3 * bf32_sac['gflop_per_update'] / bf32_sac['peak']:.1f} ms" in text
+
+
+def test_readme_second_cpu_summary_is_its_csv():
+    """The ranges, the 2x budget and the bf16 rates that README quotes for the second CPU, from its CSV."""
+    second = pd.read_csv(ROOT / "benchmarks" / "throughput_amd_epyc.csv")
+    text = " ".join((ROOT / "README.md").read_text().split())
+    fp32 = second[second["precision"] == "fp32"]
+    one, two = (fp32[fp32["threads"] == t] for t in (1, 2))
+    assert (f"the fp32 path is {one['ratio'].min():.2f}-{one['ratio'].max():.2f}x SB3's speed at one thread and "
+            f"{two['ratio'].min():.2f}-{two['ratio'].max():.2f}x at two") in text
+    one = one.set_index("algo")
+    # "only matches": the same speed to within the noise of a few percent
+    assert "`twin-ddpg` (one critic pass more than SB3's) only matches SB3" in text
+    assert abs(one.loc["twin-ddpg", "ratio"] - 1) < 0.05
+    assert f"`twin-ddpg-q1` (the same work) runs at {one.loc['twin-ddpg-q1', 'ratio']:.2f}x" in text
+    sac = one.loc["sac"]
+    floor_and_fixed = 1e3 * sac["gflop_per_update"] / sac["peak"] + sac["fixed_ms"]
+    budget = 1e3 / (2 * sac["sb3"])
+    assert budget < floor_and_fixed
+    assert (f"leave SAC {budget:.1f} ms per update there, less than its matmul floor and fixed cost take alone "
+            f"({floor_and_fixed:.1f} ms)") in text
+    bf16 = second[second["precision"] == "bf16"]
+    assert f"bf16 autocast runs at {bf16['ratio'].min():.2f}-{bf16['ratio'].max():.2f}x SB3's speed" in text
+    assert f"bf16 matmul rate was {bf16['peak'].iloc[0]:.0f} GFLOP/s against {one['peak'].iloc[0]:.0f} in fp32" in text
+    commits = second.groupby("precision")["commit"].first()
+    assert f"`--precision fp32 --reps 5 --updates 300` at commit {commits['fp32'][:7]}" in text
+    assert f"--append` at commit {commits['bf16'][:7]}" in text
+    assert set(second["date"]) == {"2026-12-18"} and "measured on 2026-12-18" in text
 
 
 def test_readme_denormals_table_is_its_csv():
