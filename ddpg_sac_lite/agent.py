@@ -51,8 +51,9 @@ class OffPolicyAgent(torch.nn.Module):
                                             and not torch.cuda.is_available())
         if config.precision == "bf16" and on_cpu and not has_bf16_matmul():
             warnings.warn("precision='bf16' on a CPU without bf16 matrix instructions (AMX or"
-                          " AVX512-BF16): torch emulates the bf16 products, and the updates run"
-                          " many times slower than in fp32; choose precision='fp32' here",
+                          " AVX512-BF16): torch emulates the bf16 products, so the updates run"
+                          " slower than in fp32 (on an AVX2-only CPU many times slower, see"
+                          " benchmarks/RESULTS.md); choose precision='fp32' here",
                           UpdateSettingWarning)
         if config.flush_denormals and config.threads > 1 and not reaches_intra_op_threads():
             warnings.warn("flush_denormals reaches only the thread that calls update here:"

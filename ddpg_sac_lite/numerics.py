@@ -22,7 +22,7 @@ def has_amx() -> bool:
 
 def has_bf16_matmul() -> bool:
     """Whether this CPU multiplies bf16 matrices in hardware (AMX or AVX512-BF16);
-    without either, torch emulates bf16 products, far more slowly than fp32 ones."""
+    without either, torch emulates bf16 products, more slowly than fp32 ones."""
     avx512_bf16 = getattr(torch.cpu, "_is_avx512_bf16_supported", lambda: False)()
     return has_amx() or bool(avx512_bf16)
 

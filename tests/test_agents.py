@@ -414,7 +414,8 @@ def test_bf16_warns_on_a_cpu_that_emulates_it(monkeypatch):
     (benchmarks/throughput_amd_epyc.csv): the package says so when such an agent is built."""
     import ddpg_sac_lite.agent as agent_module
     monkeypatch.setattr(agent_module, "has_bf16_matmul", lambda: False)
-    with pytest.warns(UserWarning, match="precision='bf16' on a CPU without bf16 matrix instructions"):
+    with pytest.warns(agent_module.UpdateSettingWarning,
+                      match="precision='bf16' on a CPU without bf16 matrix instructions"):
         make_agent(make_config("sac", "Pendulum-v1", "quick", precision="bf16"), 3, 1)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # fp32 is not emulated anywhere
@@ -486,7 +487,9 @@ def test_a_loaded_agent_does_not_warn_about_its_update_settings(tmp_path, monkey
     from ddpg_sac_lite.train import load_committed_actor
     config = make_config("sac", "Pendulum-v1", "quick", precision="bf16", total_steps=300, warmup_steps=100,
                          eval_every=300, eval_episodes=1)
-    train(config, run_dir=tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", agent_module.UpdateSettingWarning)  # training warns on such a CPU
+        train(config, run_dir=tmp_path)
     monkeypatch.setattr(agent_module, "has_bf16_matmul", lambda: False)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
