@@ -170,7 +170,7 @@ def main() -> None:
                        "ratio": med[prec] / med["sb3"], "gflops": gflop * med[prec],
                        "peak": peaks[prec], "gflop_per_update": gflop,
                        "fixed_batch": FIXED_BATCH, "fixed_ms": 1e3 / med[f"{prec}_fixed"],
-                       "sb3_fixed_ms": 1e3 / med["sb3_fixed"]}
+                       "sb3_fixed_ms": 1e3 / med["sb3_fixed"], "updates": args.updates, "reps": args.reps}
                 rows.append(row)
                 print(f"  {algo:12s} {prec}: ours {row['ours']:6.1f} upd/s | SB3 {row['sb3']:6.1f} upd/s | "
                       f"ratio {row['ratio']:.2f}x | {gflop:.2f} GFLOP/update -> {row['gflops']:.0f} GFLOP/s "
