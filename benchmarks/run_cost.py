@@ -5,16 +5,25 @@ update per 4 steps, and with evaluation episodes as long as the agent makes them
 Runs that ran two at a time on a 2-core machine, one thread each, give the cost per run at that load. The last
 column is the run's own logged wall time (`wall_time_s`, summed over its segments) up to the last common step;
 the one before it, the share of the 100k steps' wall time spent inside the agent's update (analysis.update_time_share).
-    python benchmarks/run_cost.py [RESULT_DIR]     # default: the book's result set, analysis.RESULTS
+    python benchmarks/run_cost.py [RESULT_DIR] [--end STEP]   # default: the book's result set, analysis.RESULTS
+
+--end STEP uses the 100k steps ending at STEP instead, e.g. to compare runs of different lengths over the same
+window of training.
 """
-import sys
+import argparse
 from pathlib import Path
 
 import pandas as pd
 
 from ddpg_sac_lite.analysis import RESULTS, logged_hours, update_time_share
 
-root = Path(sys.argv[1] if len(sys.argv) > 1 else RESULTS)
+parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+parser.add_argument("root", nargs="?", default=RESULTS, help="a result directory of ALGO/seedS runs")
+parser.add_argument("--end", type=int, help="the last step of the 100k steps used (a multiple of 100,000)")
+args = parser.parse_args()
+if args.end is not None and (args.end % 100_000 or args.end < 200_000):
+    parser.error(f"--end {args.end}: choose a multiple of 100,000 from 200,000 on (the first 100k hold the warm-up)")
+root = Path(args.root)
 print(f"{root}:")
 print("| algorithm | seeds | steps used | seconds per 100k steps (median) | extrapolated 1M steps (hours) "
       "| in the update (median) | logged wall time to the last common step (hours, median) |")
@@ -24,8 +33,8 @@ for algo_dir in sorted(p for p in root.iterdir() if p.is_dir()):
     if not histories:
         continue
     hours, last = logged_hours(histories)
-    end = last // 100_000 * 100_000
-    if end < 200_000:  # the first 100k hold the warm-up, whose steps cost almost nothing
+    end = last // 100_000 * 100_000 if args.end is None else args.end
+    if end < 200_000 or end > last:  # the first 100k hold the warm-up, whose steps cost almost nothing
         continue
     walls = [h.set_index("step")["wall_time_s"] for h in histories]
     per100k = float(pd.Series([w[end] - w[end - 100_000] for w in walls]).median())
