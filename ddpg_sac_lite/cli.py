@@ -23,7 +23,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env", default="Walker2d-v4", help="gymnasium id with a Box action space (default Walker2d-v4)")
     p.add_argument("--preset", default="paper", choices=sorted(PRESETS),
                    help="paper: Table 1 of the paper; quick: small networks for Pendulum-v1 (default paper)")
-    p.add_argument("--steps", type=int, help="total environment steps (overrides the preset's total_steps)")
+    p.add_argument("--steps", type=int, help="total environment steps (default: the preset's total_steps; with "
+                                             "--resume, the run's own)")
     p.add_argument("--seed", type=int, help="random seed (default 0)")
     p.add_argument("--run-dir", help="directory for config.json, progress.csv and checkpoints (optional)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
@@ -79,7 +80,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_pause_at(pause_at: int | None) -> None:
+    if pause_at is not None and pause_at < 1:
+        raise ConfigError(f"--pause-at {pause_at}: give a step the runs should reach, e.g. --pause-at 300000")
+
+
 def cmd_train(args) -> int:
+    _check_pause_at(args.pause_at)
     overrides = parse_overrides(args.overrides)
     for field, flag, value in [("seed", "--seed", args.seed), ("total_steps", "--steps", args.steps),
                                ("device", "--device", args.device)]:
@@ -88,6 +95,11 @@ def cmd_train(args) -> int:
         if overrides.get(field, value) != value:
             raise ConfigError(f"{flag} {value} and --set {field}={overrides[field]} disagree; give only one of them")
         overrides[field] = value
+    if args.resume and args.run_dir and not (Path(args.run_dir) / "config.json").exists():
+        print(f"--resume: {args.run_dir} holds no run yet; starting a new one there", file=sys.stderr)
+    elif args.resume and args.run_dir and "total_steps" not in overrides:
+        # the preset's total_steps would silently lengthen (or cut) a run trained with its own --steps
+        overrides["total_steps"] = Config.from_run(read_meta(args.run_dir)["config"]).total_steps
     config = make_config(args.algo, args.env, args.preset, **overrides)
     agent, history = train(config, run_dir=args.run_dir, resume=args.resume, progress_bar=not args.no_progress,
                            pause_at=args.pause_at)
@@ -105,6 +117,8 @@ def cmd_evaluate(args) -> int:
     if episodes < 1:
         raise ConfigError(f"--episodes {episodes}: evaluate needs at least one test episode, e.g. --episodes 10")
     agent = load_agent(args.run_dir)
+    if args.seed is not None and args.seed < 0:
+        raise ConfigError(f"--seed {args.seed}: the environment takes seeds >= 0, e.g. --seed 0")
     seed = config.stream_seeds()["eval"] if args.seed is None else args.seed
     result = evaluate(agent, make_env(config.env_id), episodes, seed, gamma=config.gamma)
     # without checkpoint.pt the agent is the committed actor.pt alone, its critics untrained
@@ -216,6 +230,8 @@ def cmd_reproduce(args) -> int:
             raise ConfigError(f"--set {field}: reproduce sets {field} of each run from {flag}; use {flag}")
     if args.jobs < 1:
         raise ConfigError(f"--jobs {args.jobs}: at least one run must train at a time, e.g. --jobs 2")
+    _check_pause_at(args.pause_at)
+    make_env(args.env).close()  # an unknown id fails here, not in every run's process
     if args.every is not None and args.every < 1:
         raise ConfigError(f"--every {args.every}: a round needs a positive number of steps, e.g. --every 100000")
     for algo in args.algos:

@@ -164,6 +164,7 @@ class Config:
                              "every number must be finite"),
             (self.algo in ALGOS, f"algo={self.algo!r} is unknown; choose one of {', '.join(ALGOS)}"),
             at_least("seed", 0),
+            (self.seed < 2**32, f"seed={self.seed} must be below 2**32, the range every random stream accepts"),
             positive("total_steps"),
             at_least("warmup_steps", 0),
             at_least("update_every", 1),

@@ -193,7 +193,7 @@ class Trainer:
                 raise CheckpointError(f"--resume: {self.run_dir} holds a run with another config ({detail}); "
                                       "resume with the run's own settings or choose another --run-dir")
             if self.checkpoint_path.exists():
-                self._load_checkpoint()
+                self._load_checkpoint(stored["total_steps"])
                 if self.config.total_steps > stored["total_steps"]:  # an extension
                     meta["config"]["total_steps"] = self.config.total_steps
                     atomic_write(config_path, lambda f: f.write(json.dumps(meta, indent=2).encode()))
@@ -244,8 +244,13 @@ class Trainer:
         }
         atomic_write(self.checkpoint_path, lambda f: torch.save(payload, f))
 
-    def _load_checkpoint(self) -> None:
+    def _load_checkpoint(self, budget: int) -> None:
+        """budget: the run's own total_steps, which a resume of an unfinished run may keep or grow, not cut."""
         payload = read_checkpoint(self.checkpoint_path, self.agent, self.device)
+        if not payload.get("finished") and self.config.total_steps < budget:
+            raise ConfigError(f"--resume: {self.run_dir} is at step {payload['step']} of its {budget:,} steps, and "
+                              f"--steps {self.config.total_steps} would cut that budget short; resume with --steps "
+                              f"{budget} (or without --steps), and use --pause-at STEP to stop earlier")
         for name, opt in agent_optimizers(self.agent).items():
             opt.load_state_dict(payload["optimizers"][name])
         if payload["noise"] is not None:
@@ -435,10 +440,17 @@ class Trainer:
             self.callback(row)
 
 
+CHECKPOINT_PARTS = ("step", "agent", "optimizers", "noise", "buffer", "loop", "rng")
+"""What Trainer._save_checkpoint writes; a file without one of them cannot resume a run."""
+
+
 def read_checkpoint(path: Path, agent: torch.nn.Module, device) -> dict:
     """The payload of a checkpoint file, its agent weights loaded into `agent`; a clear error if it is corrupt."""
     try:
         payload = torch.load(path, map_location=device, weights_only=False)
+        missing = [k for k in CHECKPOINT_PARTS if k not in payload]
+        if missing:
+            raise KeyError(f"it has no {', '.join(missing)}")
         agent.load_state_dict(payload["agent"])
     except Exception as e:  # a truncated or foreign file
         raise CheckpointError(f"checkpoint {path} cannot be read ({type(e).__name__}: {e}); it is corrupt. Restore "

@@ -87,6 +87,8 @@ def test_extending_a_finished_run_matches_a_longer_run(tmp_path):
     (["--seed", "3", "--set", "seed=7"], "--seed 3 and --set seed=7 disagree; give only one of them"),
     (["--set", "hidden_sizes=-8,16"], "needs one or more positive widths"),
     (["--set", "hidden_sizes=8-16"], "comma-separated widths"),
+    (["--seed", str(2**64)], "must be below 2**32"),
+    (["--pause-at", "0"], "--pause-at 0: give a step the runs should reach"),
     pytest.param(["--device", "cuda"], "sees no CUDA device; use --device cpu or auto",
                  marks=pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has a CUDA device")),
 ])
@@ -109,6 +111,35 @@ def test_set_seed_is_the_run_seed(tmp_path):
     assert progress(tmp_path / "set").equals(progress(tmp_path / "flag"))
 
 
+def test_resume_keeps_the_runs_own_length_and_refuses_to_cut_it(tmp_path, capsys):
+    """--resume without --steps continues a run to its own total_steps, not to the preset's; a smaller --steps
+    on an unfinished run is refused and leaves the run as it was."""
+    run = tmp_path / "run"
+    common = ["train", "--algo", "ddpg", "--env", "Pendulum-v1", "--preset", "quick", "--run-dir", str(run),
+              "--no-progress", "--set", "eval_every=200", "--set", "warmup_steps=100",
+              "--set", "checkpoint_every=200"]
+    assert main([*common, "--steps", "800", "--pause-at", "400", "--resume"]) == 0
+    assert f"--resume: {run} holds no run yet; starting a new one there" in capsys.readouterr().err
+    before = {p.name: p.read_bytes() for p in run.iterdir()}
+    assert main([*common, "--resume", "--steps", "600"]) == 2
+    assert "is at step 400 of its 800 steps, and --steps 600 would cut that budget short" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in run.iterdir()} == before
+    assert main([*common, "--resume"]) == 0  # the quick preset's total_steps is far longer than 800
+    assert progress(run)["step"].max() == 800
+    assert json.loads((run / "config.json").read_text())["config"]["total_steps"] == 800
+
+
+def test_a_checkpoint_without_a_part_is_reported_as_corrupt(tmp_path):
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 800})
+    train(cfg, run_dir=tmp_path / "run", pause_at=400)
+    path = tmp_path / "run" / "checkpoint.pt"
+    payload = torch.load(path, weights_only=False)
+    torch.save({"agent": payload["agent"]}, path)
+    with pytest.raises(CheckpointError, match="cannot be read .KeyError: .it has no step, optimizers, noise, "
+                                              "buffer, loop, rng"):
+        train(cfg, run_dir=tmp_path / "run", resume=True)
+
+
 def test_pause_without_a_run_dir_is_refused(capsys):
     """A pause writes the checkpoint that a resume continues from: without a run directory there is none."""
     cfg = make_config("sac", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 400})
@@ -121,6 +152,8 @@ def test_pause_without_a_run_dir_is_refused(capsys):
     (["--set", "tau=5"], "tau=5.0 must lie in (0, 1]"),
     (["--set", "seed=3"], "reproduce sets seed of each run from --seeds"),
     (["--set", "total_steps=3"], "reproduce sets total_steps of each run from --steps"),
+    (["--pause-at", "-5"], "--pause-at -5: give a step the runs should reach"),
+    (["--env", "NoSuchEnv-v0"], "NoSuchEnv-v0"),
 ])
 def test_reproduce_bad_input_fails_before_anything_starts(tmp_path, capsys, argv, message):
     out = tmp_path / "out"
@@ -138,6 +171,8 @@ def test_plot_and_evaluate_bad_input(tmp_path, capsys):
     assert "does not exist; create it first" in capsys.readouterr().err
     assert main(["plot", run, "--out", str(tmp_path / "x.foo")]) == 2
     assert "must end in an image format" in capsys.readouterr().err
+    assert main(["evaluate", run, "--episodes", "1", "--seed", "-1"]) == 2
+    assert "--seed -1: the environment takes seeds >= 0" in capsys.readouterr().err
     ckpt = tmp_path / "run" / "checkpoint.pt"
     ckpt.write_bytes(ckpt.read_bytes()[:1000])
     assert main(["evaluate", run, "--episodes", "1"]) == 2
