@@ -20,7 +20,8 @@ the bf32 runs (bf16-rounded matmul inputs) of seeds 0-2 in results/walker2d-v4-b
 denormals flushed in results/walker2d-v4-flush; the Performance chapter compares the sets."""
 
 PUBLISHED = pd.DataFrame([
-    # source, algorithm, value, what was measured, budget, env version
+    # source, algorithm, value, what was measured, budget, env version; the paper's code's rows are the highest
+    # "Test" line of runs/{ddpg,ddpg_dc,sac}/train.log in github.com/Zumo09/AAS_Project at commit c279151
     ("the paper's code (its one run)", "ddpg", 3467, "best test return", "15k episodes (about 4M steps)", "v4"),
     ("the paper's code (its one run)", "twin-ddpg", 4688, "best test return", "15k episodes (about 8M steps)", "v4"),
     ("the paper's code (its one run)", "sac", 4361, "best test return", "15k episodes (about 12M steps)", "v4"),
@@ -137,6 +138,27 @@ def window_mean(history: pd.DataFrame, column: str, until: int, last: int = FINA
     """Mean of the column over the last `last` rows up to step `until` (an average, not one noisy point)."""
     rows = history[history["step"] <= until].tail(last)
     return float(rows[column].mean())
+
+
+def lost_from_best(history: pd.DataFrame, until: int, last: int = FINAL_EVALS) -> float:
+    """The share of its best test return that a run has lost by step `until`: 1 - final / best, where final is the
+    mean of its last `last` evaluations and best the highest mean of `last` consecutive ones, so that both average
+    the same number of noisy evaluations. 0 for a run that ends at its best; NaN where the best is not positive."""
+    returns = history.loc[(history["step"] <= until) & history["test_return"].notna(), "test_return"]
+    best = returns.rolling(last).mean().max()
+    return float(1 - returns.tail(last).mean() / best) if best > 0 else float("nan")
+
+
+def short_of_budget(root: str | Path) -> list[str]:
+    """The runs under root (as "algo/seedS") whose last logged step falls short of their config's total_steps:
+    runs that stopped, diverged or were paused (`--pause-at`) before the end of their budget."""
+    from .train import read_meta
+    short = []
+    for f in sorted(Path(root).glob("*/seed*/progress.csv")):
+        budget = Config.from_run(read_meta(f.parent)["config"]).total_steps
+        if pd.read_csv(f)["step"].max() < budget:
+            short.append(f"{f.parent.parent.name}/{f.parent.name}")
+    return short
 
 
 def summary(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
@@ -325,18 +347,24 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
     def failing(checks: dict, say: str = "{}", outcome=False) -> str:
         return say.format(", ".join(what for what, holds in checks.items() if holds is outcome))
 
+    by_kind = {"training": train, "test": test}
     if {"ddpg", "twin-ddpg", "sac"} <= have:
-        order = sorted(have, key=lambda a: -test[a].mean())
-        steps = {(a, b): _above(test[a], test[b]) for a, b in [("sac", "twin-ddpg"), ("twin-ddpg", "ddpg")]}
+        # the paper does not say at which time SAC "performs better": both are tested, as for "DDPG is the worst"
+        steps = {(kind, a, b): _above(finals[a], finals[b]) for kind, finals in by_kind.items()
+                 for a, b in [("sac", "twin-ddpg"), ("twin-ddpg", "ddpg")]}
         label = {True: "separated", False: "reversed", None: "cannot tell"}
-        each = "; ".join(f"{a} above {b}: {label[holds]}" for (a, b), holds in steps.items())
+
+        def ordering(kind: str, finals) -> str:
+            each = "; ".join(f"{a} above {b}: {label[holds]}" for (k, a, b), holds in steps.items() if k == kind)
+            return f"{kind}: " + " > ".join(f"{a} {finals[a].mean():.0f}" for a in sorted(
+                ORDER, key=lambda a: -finals[a].mean())) + f" ({each})"
 
         def pairs(outcome, word: str) -> str:
-            return ", ".join(f"{a} {word} {b}" for (a, b), holds in steps.items() if holds is outcome)
-        add("SAC best, then twin DDPG, then DDPG (test return)",
-            " > ".join(f"{a} {test[a].mean():.0f}" for a in order) + f" ({each})", all_of(steps.values()),
+            return ", ".join(f"{a} {word} {b} at {kind} time" for (kind, a, b), holds in steps.items()
+                             if holds is outcome)
+        add("SAC best, then twin DDPG, then DDPG, at training and at test time",
+            "; ".join(ordering(kind, finals) for kind, finals in by_kind.items()), all_of(steps.values()),
             pairs(False, "below"), "cannot separate " + pairs(None, "from"))
-        by_kind = {"training": train, "test": test}
         worst = {f"{a} at {kind} time": _above(finals[a], finals["ddpg"])
                  for kind, finals in by_kind.items() for a in ("twin-ddpg", "sac")}
         add("vanilla DDPG is the worst of the three, at training and at test time",
@@ -354,8 +382,16 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
         about_double = (1.5, 2.5)  # "about doubles": within a quarter of a factor of 2
         holds = (None if np.isnan(ratio) or one_seed else True if about_double[0] <= lo and hi <= about_double[1]
                  else False if hi < about_double[0] or lo > about_double[1] else None)
+        # the verdict reads the final return, as the other claims do; the best and the run's average read the
+        # same runs otherwise (a DDPG that peaks and falls back has a far lower final return than best)
+        others = {"best test return": lambda h: h.loc[h["step"] <= until, "test_return"].max(),
+                  "test return averaged over the run": lambda h: h.loc[h["step"] <= until, "test_return"].mean()}
+        also = "; ".join(f"{name} {r:.2f} [{a:.2f}, {b:.2f}]" for name, (r, a, b) in (
+            (name, ratio_ci(*(np.array([f(h) for h in groups[k]]) for k in ("ddpg", "twin-ddpg"))))
+            for name, f in others.items()))
         add('the double-Q trick "about doubles" DDPG\'s return (twin DDPG / DDPG near 2)',
-            f"twin / DDPG = {ratio:.2f} [{lo:.2f}, {hi:.2f}]" if not np.isnan(ratio) else "DDPG's return is not positive",
+            f"twin / DDPG = {ratio:.2f} [{lo:.2f}, {hi:.2f}] (final test return; {also})" if not np.isnan(ratio)
+            else "DDPG's return is not positive",
             holds, f"its interval lies {'above' if lo > about_double[1] else 'below'} {about_double[0]}-{about_double[1]}",
             "the ratio is undefined, DDPG's return not being positive" if np.isnan(ratio)
             else "a single seed has no spread to judge by" if one_seed
@@ -414,6 +450,9 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
                  "the return still climbs": None if np.isnan(ra).any() else _above_value(-ra, -stalled_below)}
         add("DDPG's actor loss keeps falling while its return stalls",
             f"second-half slopes per 100k steps, mean over seeds: actor loss {la.mean():+.1f}, "
-            f"test return {ra.mean():+.0f} (a stall: below {stalled_below:+.0f}, a tenth of DDPG's final return)",
+            f"test return {ra.mean():+.0f} (a stall or a fall: below {stalled_below:+.0f}, a tenth of DDPG's final "
+            "return)" + ("; the others' actor losses: " + ", ".join(
+                f"{a} {trend(groups[a], 'actor_loss', until):+.1f}" for a in groups if a != "ddpg")
+                if len(groups) > 1 else ""),
             all_of(stall.values()), failing(stall), failing(stall, "cannot tell whether {}", outcome=None))
     return pd.DataFrame(out)

@@ -60,7 +60,7 @@ def temperature_loss(log_alpha: torch.Tensor, log_prob: torch.Tensor,
 def soft_update(target: torch.nn.Module, online: torch.nn.Module, tau: float) -> None:
     """theta_bar <- tau theta + (1 - tau) theta_bar for every parameter, eq. (5).
 
-    lerp is exactly this form."""
+    lerp computes theta_bar + tau (theta - theta_bar), algebraically this form."""
     torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), tau)
 
 

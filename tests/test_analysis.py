@@ -1,4 +1,6 @@
 """The analysis of committed runs, on synthetic progress tables whose answers are known."""
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -148,7 +150,9 @@ def test_claims_are_supported_where_the_data_say_so_and_inconclusive_where_seeds
     assert v["test return above"] == "supported"  # runs() puts training 10 below test
     assert v["DDPG's actor loss"] == "supported"  # runs(): the actor loss falls, the return is flat
     reversed_ = {"ddpg": runs(3000.0), "twin-ddpg": runs(2000.0, seed=1), "sac": runs(1000.0, seed=2)}
-    assert verdicts(reversed_)["SAC best, then"] == "not supported: sac below twin-ddpg, twin-ddpg below ddpg"
+    assert verdicts(reversed_)["SAC best, then"] == (
+        "not supported: sac below twin-ddpg at training time, twin-ddpg below ddpg at training time, "
+        "sac below twin-ddpg at test time, twin-ddpg below ddpg at test time")
     assert verdicts(reversed_)["vanilla DDPG is"] == ("not supported: DDPG above twin-ddpg at training time, "
                                                       "sac at training time, twin-ddpg at test time, sac at test time")
     assert verdicts(reversed_)["the double-Q trick"] == "not supported: its interval lies below 1.5-2.5"  # 2/3
@@ -157,9 +161,15 @@ def test_claims_are_supported_where_the_data_say_so_and_inconclusive_where_seeds
     noisy = {"ddpg": runs(1000.0, noise=2000.0), "twin-ddpg": runs(2000.0, noise=2000.0, seed=1),
              "sac": runs(3000.0, noise=2000.0, seed=2)}
     assert verdicts(noisy)["SAC best, then"].startswith("inconclusive: cannot separate ")
-    # the ordering reports each of its two comparisons
+    # the ordering reports each of its two comparisons, at training and at test time
     numbers = analysis.claims(clear).set_index("claim")["our numbers"].iloc[0]
-    assert numbers.endswith("(sac above twin-ddpg: separated; twin-ddpg above ddpg: separated)")
+    both = "(sac above twin-ddpg: separated; twin-ddpg above ddpg: separated)"
+    assert re.fullmatch(rf"training: sac 29\d\d > twin-ddpg 19\d\d > ddpg 9\d\d {re.escape(both)}; "
+                        rf"test: sac 29\d\d > twin-ddpg 19\d\d > ddpg 9\d\d {re.escape(both)}", numbers), numbers
+    # SAC above twin DDPG at training time only: the test-time comparison alone is left open
+    test_tie = {**clear, "sac": [h.assign(test_return=level)  # seeds at 1000, 2000, 3000: twin DDPG's mean
+                                 for h, level in zip(runs(3000.0, steps=100, seed=2), [1000.0, 2000.0, 3000.0])]}
+    assert verdicts(test_tie)["SAC best, then"] == "inconclusive: cannot separate sac from twin-ddpg at test time"
     assert verdicts(noisy)["DDPG's actor loss"].startswith("inconclusive: cannot tell whether")
     one_seed = {"ddpg": runs(1000.0, seeds=1), "twin-ddpg": runs(2000.0, seed=1)}
     assert verdicts(one_seed)["the double-Q trick"] == "inconclusive: a single seed has no spread to judge by"
@@ -266,3 +276,43 @@ def test_sensitivity_compares_finished_runs_of_a_changed_setting_with_the_base(t
     assert row["setting"] == "tau=0.01 (base 0.001)"
     assert (row["runs"], row["ended early"], row["step"]) == (3, 1, 10_000)
     assert -520 < row["other_minus_base"] < -480 and row["diff_hi"] < 0
+
+
+def test_lost_from_best_compares_window_means_not_single_evaluations():
+    steps = np.arange(1, 21) * 1000
+    peaked = pd.DataFrame({"step": steps, "test_return": np.r_[np.full(10, 1000.0), np.full(10, 250.0)]})
+    assert analysis.lost_from_best(peaked, 20_000) == pytest.approx(0.75)
+    assert analysis.lost_from_best(peaked, 10_000) == 0.0  # ends at its best
+    # one lucky evaluation is averaged with its neighbours: the best window is (5000 + 4 x 250) / 5
+    lucky = peaked.assign(test_return=np.r_[np.full(19, 250.0), 5000.0][::-1])
+    assert analysis.lost_from_best(lucky, 20_000) == pytest.approx(1 - 250.0 / 1200.0)
+    unlogged = peaked.assign(test_return=np.where(steps % 2000 == 0, peaked["test_return"], np.nan))
+    assert analysis.lost_from_best(unlogged, 20_000) == pytest.approx(0.75)  # rows without an evaluation skipped
+    assert np.isnan(analysis.lost_from_best(peaked.assign(test_return=-5.0), 20_000))
+
+
+def test_short_of_budget_names_the_runs_that_did_not_reach_their_total_steps(tmp_path):
+    import json
+    for algo, seed, last, budget in [("ddpg", 0, 10_000, 10_000), ("ddpg", 1, 4000, 10_000), ("sac", 0, 10_000, 10_000)]:
+        d = tmp_path / algo / f"seed{seed}"
+        d.mkdir(parents=True)
+        (d / "config.json").write_text(json.dumps({"config": {"algo": algo, "total_steps": budget}}))
+        runs(1.0, seeds=1, steps=last // 1000)[0].to_csv(d / "progress.csv", index=False)
+    assert analysis.short_of_budget(tmp_path) == ["ddpg/seed1"]
+
+
+def test_claims_show_the_measures_their_verdicts_do_not_read():
+    """The twin / DDPG ratio of final returns decides its verdict; the best and whole-run ratios stand beside it.
+    The DDPG actor-loss row shows the other algorithms' actor-loss slopes too."""
+    peaked = [h.assign(test_return=np.where(h["step"] <= 50_000, 2000.0, 500.0) + h["test_return"] - 1000.0)
+              for h in runs(1000.0, steps=100)]
+    groups = {"ddpg": peaked, "twin-ddpg": runs(2000.0, steps=100, seed=1), "sac": runs(3000.0, steps=100, seed=2)}
+    table = analysis.claims(groups).set_index("claim")
+    numbers = table.filter(like="about doubles", axis=0)["our numbers"].iloc[0]
+    def ratio(pattern: str) -> float:
+        return float(re.search(pattern + r" (\d+\.\d\d) \[", numbers).group(1))
+    assert ratio("twin / DDPG =") == pytest.approx(4.0, rel=0.02)  # 2000 against DDPG's final 500
+    assert ratio("best test return") == pytest.approx(1.0, abs=0.02)  # both near 2000: DDPG peaked there
+    assert ratio("test return averaged over the run") == pytest.approx(1.6, rel=0.02)  # 2000 / 1250
+    actor = table.filter(like="actor loss keeps falling", axis=0)["our numbers"].iloc[0]
+    assert re.search(r"the others' actor losses: twin-ddpg -\d+\.\d, sac -\d+\.\d$", actor), actor

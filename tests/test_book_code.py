@@ -14,6 +14,7 @@ import re
 from pathlib import Path
 
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 CHAPTERS = sorted((ROOT / "book").glob("*.md"))
@@ -59,15 +60,38 @@ def fenced_blocks(chapter: Path) -> list[tuple[str, int, list[str]]]:
     return blocks
 
 
+def cell_options(lines: list[str]) -> tuple[dict, int]:
+    """A code cell's options, written either as `:key: value` lines or as a YAML block
+    between two `---` lines, and the number of lines they take."""
+    if lines and lines[0] == "---":
+        end = lines.index("---", 1)
+        return yaml.safe_load("\n".join(lines[1:end])) or {}, end + 1
+    taken = 0
+    while taken < len(lines) and lines[taken].startswith(":"):
+        taken += 1
+    return yaml.safe_load("\n".join(l[1:].replace(":", ": ", 1) for l in lines[:taken])) or {}, taken
+
+
 def visible_cells(chapter: Path) -> list[tuple[int, list[str]]]:
-    """(first line number, lines) of the code cells whose input the book shows."""
+    """(first line number, lines) of the code cells whose input the book shows, without
+    their options."""
     cells = []
     for info, start, lines in fenced_blocks(chapter):
-        options = [l for l in lines if l.startswith(":")]
-        tags = set(re.findall(r"[\w-]+", " ".join(l for l in options if "tags" in l)))
-        if info == "{code-cell}" and not tags & HIDDEN:
-            cells.append((start, lines))
+        if info != "{code-cell}":
+            continue
+        options, taken = cell_options(lines)
+        if not set(options.get("tags", [])) & HIDDEN:
+            cells.append((start + taken, lines[taken:]))
     return cells
+
+
+def test_cell_options_are_read_in_both_forms():
+    short = [":tags: [remove-input]", "x = 1"]
+    block = ["---", "tags: [remove-input]", "mystnb:", "  image:", "    alt: a plot", "---", "x = 1"]
+    assert cell_options(short) == ({"tags": ["remove-input"]}, 1)
+    assert cell_options(block) == ({"tags": ["remove-input"],
+                                    "mystnb": {"image": {"alt": "a plot"}}}, 6)
+    assert cell_options(["x = 1"]) == ({}, 0)
 
 
 def test_every_include_is_found():
@@ -99,7 +123,7 @@ def test_plain_code_blocks_fit_the_column(chapter):
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.name)
 def test_visible_code_cells_fit_the_column(chapter):
     long = [f"line {start + k}: {len(l)}" for start, cell in visible_cells(chapter)
-            for k, l in enumerate(cell) if len(l) > WIDTH and not l.startswith(":")]
+            for k, l in enumerate(cell) if len(l) > WIDTH]
     assert not long, f"{chapter.name}: code cells with lines over {WIDTH} columns: {long}"
 
 

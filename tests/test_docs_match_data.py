@@ -202,3 +202,25 @@ def test_readme_verdicts_follow_the_data():
         assert lo < 0 < hi, (algo, precision)
     flushed = walker[walker["set"] == "fp32 flushed"]
     assert "No difference in learning is detected" in text and len(flushed) and flushed["interval_holds_0"].all()
+
+
+def test_readme_describes_the_committed_result_sets():
+    """The README's first paragraph counts the runs of each committed set, their seeds and their last step."""
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    words = {9: "nine", 18: "eighteen"}
+
+    def describe(root):
+        groups = analysis.load_results(root)
+        seeds = {int(p.parent.name.removeprefix("seed")) for p in root.glob("*/seed*/progress.csv")}
+        last = {int(h["step"].max()) for hs in groups.values() for h in hs}
+        return sum(map(len, groups.values())), len(groups), sorted(seeds), last
+
+    runs, algos, seeds, last = describe(ROOT / analysis.RESULTS)
+    assert last == {1_000_000} and seeds == list(range(len(seeds)))
+    assert (f"the {words[runs]} runs ({algos} algorithms x {len(seeds)} seeds) to 1M steps in "
+            f"`{analysis.RESULTS}/`") in readme
+    for name in ["walker2d-v4", "walker2d-v4-bf32", "walker2d-v4-flush"]:
+        runs, algos, seeds, last = describe(ROOT / "results" / name)
+        assert (runs, seeds, last) == (9, [0, 1, 2], {300_000}), name
+        assert f"`results/{name}/`" in readme
+    assert "three comparison sets of nine runs (seeds 0-2) to 300k steps" in readme

@@ -1,10 +1,13 @@
-"""Check the built book in headless Chromium: math typeset, images present, no broken internal link, nothing remote.
+"""Check the built book in headless Chromium: math typeset, images present and described, no broken internal link,
+nothing remote.
 
     python tests/browser/check_book.py _build/html [--screenshots DIR]
 
 For every chapter page, Chromium loads the page from disk, runs its JavaScript (MathJax from the book's own
 _static folder), and dumps the resulting DOM; the check then counts typeset formulas (mjx-container) against the
-page's math elements and looks for MathJax errors. Images and links are checked against the files of the build.
+page's math elements and looks for MathJax errors. Images and links are checked against the files of the build,
+and every image must carry alt text that describes it (Sphinx falls back to the file's path, which tells a screen
+reader nothing: give a figure cell `mystnb: image: alt:` metadata, a glue figure an `:alt:` option).
 Exit status 1 on any failure, with one line per problem.
 """
 from __future__ import annotations
@@ -28,6 +31,7 @@ class Page(HTMLParser):
     def __init__(self):
         super().__init__()
         self.ids, self.links, self.images, self.scripts, self.math = set(), [], [], [], 0
+        self.alts = []
         self.typeset, self.errors = 0, 0
 
     def handle_starttag(self, tag, attrs):
@@ -38,6 +42,7 @@ class Page(HTMLParser):
             self.links.append(a["href"])
         if tag == "img":
             self.images.append(a.get("src", ""))
+            self.alts.append((a.get("src", ""), a.get("alt") or ""))
         if tag == "script" and a.get("src"):
             self.scripts.append(a["src"])
         classes = (a.get("class") or "").split()
@@ -53,6 +58,13 @@ def parse(text: str) -> Page:
     p = Page()
     p.feed(text)
     return p
+
+
+def undescribed(src: str, alt: str) -> bool:
+    """True where an image's alt text is missing or is only a file name, as Sphinx writes for an output image
+    that was given none."""
+    name = Path(unquote(urlparse(src).path)).name
+    return not alt.strip() or Path(alt).name == name or alt.lower().endswith((".png", ".svg", ".jpg", ".jpeg"))
 
 
 def chromium() -> str:
@@ -100,6 +112,10 @@ def main() -> int:
                 target = (page.parent / unquote(urlparse(src).path)).resolve()
                 if not target.exists() or target.stat().st_size == 0:
                     problems.append(f"{name}: image {src} is missing")
+            for src, alt in static.alts:
+                if not undescribed(src, alt):
+                    continue
+                problems.append(f"{name}: image {src} has no alt text (alt={alt!r})")
             for href in static.links:
                 url = urlparse(href)
                 if url.scheme or href.startswith("mailto:"):
