@@ -134,11 +134,15 @@ class LoopState:
 
 
 def checkpoint_lost(run_dir: Path, checkpoint_every: int) -> bool:
-    """Progress beyond the first checkpoint but no checkpoint.pt: the run cannot continue exactly. (A run stopped
-    before its first checkpoint was never checkpointed; --resume restarts it from step 0.)"""
+    """No checkpoint.pt, although the run wrote one: it cannot continue exactly. The first checkpoint is written at
+    the first episode end at or after checkpoint_every, so it was written if the progress rows count an episode
+    that ended after a row at or beyond that step. (A run stopped before its first checkpoint never had one, and
+    --resume restarts it from step 0, which retrains its rows exactly.)"""
     progress = run_dir / "progress.csv"
-    logged = pd.read_csv(progress)["step"].max() if progress.exists() else 0
-    return not (run_dir / "checkpoint.pt").exists() and logged > checkpoint_every
+    if (run_dir / "checkpoint.pt").exists() or not progress.exists():
+        return False
+    late = pd.read_csv(progress, usecols=["step", "episode"]).query("step >= @checkpoint_every")
+    return len(late) > 1 and late["episode"].iloc[-1] > late["episode"].iloc[0]
 
 
 class Trainer:
@@ -188,6 +192,10 @@ class Trainer:
             mine = self.config.to_dict()
             differ = sorted(k for k in set(stored) | set(mine)
                             if k != "total_steps" and stored.get(k) != mine.get(k))
+            if "algo" in differ or "env_id" in differ:  # another experiment: its other fields say nothing
+                raise CheckpointError(f"--resume: {self.run_dir} holds a {stored.get('algo')} run on "
+                                      f"{stored.get('env_id')}, not {mine.get('algo')} on {mine.get('env_id')}; "
+                                      "resume it with its own --algo and --env, or choose another --run-dir")
             if differ:
                 detail = ", ".join(f"{k}: run has {stored.get(k)!r}, asked {mine.get(k)!r}" for k in differ)
                 raise CheckpointError(f"--resume: {self.run_dir} holds a run with another config ({detail}); "

@@ -224,3 +224,16 @@ def test_readme_describes_the_committed_result_sets():
         assert (runs, seeds, last) == (9, [0, 1, 2], {300_000}), name
         assert f"`results/{name}/`" in readme
     assert "three comparison sets of nine runs (seeds 0-2) to 300k steps" in readme
+
+
+def test_readme_names_the_date_commit_and_machine_its_tables_were_measured_at():
+    """The first speed table's and the denormal table's date, commit, CPU and torch are their CSVs' own."""
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    speed = pd.read_csv(ROOT / "benchmarks" / "throughput.csv")
+    (date, commit, cpu, cores, torch_version), = speed[["date", "commit", "cpu", "cores", "torch"]].drop_duplicates(
+        ).itertuples(index=False)
+    assert f"measured by `benchmarks/throughput.py` on {date} at commit {commit[:7]}," in readme
+    assert f"Machine: {cpu} (AMX and AVX512-BF16), {cores} cores, torch {torch_version}." in readme
+    den = pd.read_csv(ROOT / "benchmarks" / "denormals.csv")
+    (date, commit), = den[["date", "commit"]].drop_duplicates().itertuples(index=False)
+    assert f"on {date} at commit {commit[:7]}, nothing else running" in readme

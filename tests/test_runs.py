@@ -286,6 +286,10 @@ def test_resume_with_other_config_refused_and_run_untouched(tmp_path):
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
     with pytest.raises(CheckpointError, match="another config .*tau"):
         train(cfg.replace(tau=0.01), run_dir=tmp_path, resume=True)
+    ddpg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 900})
+    with pytest.raises(CheckpointError, match="holds a sac run on Pendulum-v1, not ddpg on Pendulum-v1; resume it "
+                                              "with its own --algo and --env"):
+        train(ddpg, run_dir=tmp_path, resume=True)
     with pytest.raises(CheckpointError, match="already holds a run"):
         train(cfg, run_dir=tmp_path)
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
@@ -594,3 +598,18 @@ def test_reproduce_rounds_start_the_slowest_run_first(tmp_path, capsys, monkeypa
     assert main(["reproduce", "--out", str(tmp_path), "--env", "Pendulum-v1", "--algos", "sac", "ddpg",
                  "--seeds", "0", "--steps", "20000", "--every", "10000"]) == 0
     assert started[0] == ["ddpg", "sac"]
+
+
+def test_a_run_stopped_before_its_first_checkpoint_is_not_called_lost(tmp_path):
+    """The first checkpoint comes at the first episode end at or after checkpoint_every; a progress row past
+    checkpoint_every written before that episode ended does not mean a checkpoint existed."""
+    from ddpg_sac_lite.train import checkpoint_lost
+
+    def rows(*pairs):
+        (tmp_path / "progress.csv").write_text("step,episode\n" + "".join(f"{s},{e}\n" for s, e in pairs))
+    rows((50, 0), (100, 0), (150, 0))  # checkpoint_every=120, the first episode ends at 200
+    assert not checkpoint_lost(tmp_path, 120)
+    rows((50, 0), (100, 0), (150, 0), (250, 1))  # an episode ended after the row at 150: checkpointed
+    assert checkpoint_lost(tmp_path, 120)
+    (tmp_path / "checkpoint.pt").write_bytes(b"")
+    assert not checkpoint_lost(tmp_path, 120)
