@@ -164,7 +164,8 @@ class Config:
                              "every number must be finite"),
             (self.algo in ALGOS, f"algo={self.algo!r} is unknown; choose one of {', '.join(ALGOS)}"),
             at_least("seed", 0),
-            (self.seed < 2**32, f"seed={self.seed} must be below 2**32, the range every random stream accepts"),
+            (self.seed + 3 < 2**64, f"seed={self.seed} must be below 2**64 - 3: torch takes seeds below 2**64, and "
+                                    "the run's streams use seed + 1 to seed + 3"),
             positive("total_steps"),
             at_least("warmup_steps", 0),
             at_least("update_every", 1),

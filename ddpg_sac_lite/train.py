@@ -134,15 +134,18 @@ class LoopState:
 
 
 def checkpoint_lost(run_dir: Path, checkpoint_every: int) -> bool:
-    """No checkpoint.pt, although the run wrote one: it cannot continue exactly. The first checkpoint is written at
-    the first episode end at or after checkpoint_every, so it was written if the progress rows count an episode
-    that ended after a row at or beyond that step. (A run stopped before its first checkpoint never had one, and
-    --resume restarts it from step 0, which retrains its rows exactly.)"""
+    """No checkpoint.pt, although the run may have written one: it cannot continue exactly. The first checkpoint is
+    written at the first episode end at or after checkpoint_every, so the run counts as checkpointed once a row at
+    or beyond that step counts more episodes than the last row before it (an episode that ended in between may
+    have ended before checkpoint_every: then the run is refused, the safe side). A run whose rows past
+    checkpoint_every count no new episode was never checkpointed, and --resume restarts it from step 0, which
+    retrains its rows exactly."""
     progress = run_dir / "progress.csv"
     if (run_dir / "checkpoint.pt").exists() or not progress.exists():
         return False
-    late = pd.read_csv(progress, usecols=["step", "episode"]).query("step >= @checkpoint_every")
-    return len(late) > 1 and late["episode"].iloc[-1] > late["episode"].iloc[0]
+    rows = pd.read_csv(progress, usecols=["step", "episode"])
+    before = rows.loc[rows["step"] < checkpoint_every, "episode"]
+    return bool((rows.loc[rows["step"] >= checkpoint_every, "episode"] > (before.iloc[-1] if len(before) else 0)).any())
 
 
 class Trainer:
@@ -213,6 +216,9 @@ class Trainer:
                                       "checkpoint.pt (checkpoints are not committed to git), so it cannot continue "
                                       "exactly. To retrain it from step 0 with the same seed, move the directory "
                                       "away and rerun")
+            if (self.run_dir / "progress.csv").exists():
+                warnings.warn(f"--resume: {self.run_dir} stopped before its first checkpoint, so it restarts from "
+                              "step 0 (the same seed retrains its rows exactly)", stacklevel=3)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         meta = {"config": self.config.to_dict(), "package_version": __version__, "git_commit": git_commit(),
                 "torch_version": torch.__version__, "machine": machine_info(), "command": sys.argv,
@@ -258,7 +264,7 @@ class Trainer:
         if not payload.get("finished") and self.config.total_steps < budget:
             raise ConfigError(f"--resume: {self.run_dir} is at step {payload['step']} of its {budget:,} steps, and "
                               f"--steps {self.config.total_steps} would cut that budget short; resume with --steps "
-                              f"{budget} (or without --steps), and use --pause-at STEP to stop earlier")
+                              f"{budget}, and use --pause-at STEP to stop earlier")
         for name, opt in agent_optimizers(self.agent).items():
             opt.load_state_dict(payload["optimizers"][name])
         if payload["noise"] is not None:

@@ -87,7 +87,7 @@ def test_extending_a_finished_run_matches_a_longer_run(tmp_path):
     (["--seed", "3", "--set", "seed=7"], "--seed 3 and --set seed=7 disagree; give only one of them"),
     (["--set", "hidden_sizes=-8,16"], "needs one or more positive widths"),
     (["--set", "hidden_sizes=8-16"], "comma-separated widths"),
-    (["--seed", str(2**64)], "must be below 2**32"),
+    (["--seed", str(2**64 - 3)], "must be below 2**64 - 3: torch takes seeds below 2**64"),
     (["--pause-at", "0"], "--pause-at 0: give a step the runs should reach"),
     pytest.param(["--device", "cuda"], "sees no CUDA device; use --device cpu or auto",
                  marks=pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has a CUDA device")),
@@ -611,5 +611,20 @@ def test_a_run_stopped_before_its_first_checkpoint_is_not_called_lost(tmp_path):
     assert not checkpoint_lost(tmp_path, 120)
     rows((50, 0), (100, 0), (150, 0), (250, 1))  # an episode ended after the row at 150: checkpointed
     assert checkpoint_lost(tmp_path, 120)
+    rows((100, 0), (200, 1), (300, 1))  # checkpoint_every=150: the episode that ended at 200 was checkpointed
+    assert checkpoint_lost(tmp_path, 150)
     (tmp_path / "checkpoint.pt").write_bytes(b"")
     assert not checkpoint_lost(tmp_path, 120)
+
+
+def test_resuming_a_run_stopped_before_its_first_checkpoint_restarts_it_and_says_so(tmp_path):
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 600, "checkpoint_every": 550})
+    train(cfg, run_dir=tmp_path)
+    whole = progress(tmp_path)
+    (tmp_path / "checkpoint.pt").unlink()
+    rows = (tmp_path / "progress.csv").read_text().splitlines(keepends=True)
+    (tmp_path / "progress.csv").write_text("".join(rows[:2]))  # stopped at its first row, step 500 < 600
+    # the first checkpoint comes at the episode end at 600, after the only row left (step 500)
+    with pytest.warns(UserWarning, match="stopped before its first checkpoint, so it restarts from step 0"):
+        train(cfg, run_dir=tmp_path, resume=True)
+    assert progress(tmp_path).equals(whole)
