@@ -384,11 +384,13 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
                  else False if hi < about_double[0] or lo > about_double[1] else None)
         # the verdict reads the final return, as the other claims do; the best and the run's average read the
         # same runs otherwise (a DDPG that peaks and falls back has a far lower final return than best)
-        others = {"best test return": lambda h: h.loc[h["step"] <= until, "test_return"].max(),
-                  "test return averaged over the run": lambda h: h.loc[h["step"] <= until, "test_return"].mean()}
-        also = "; ".join(f"{name} {r:.2f} [{a:.2f}, {b:.2f}]" for name, (r, a, b) in (
-            (name, ratio_ci(*(np.array([f(h) for h in groups[k]]) for k in ("ddpg", "twin-ddpg"))))
-            for name, f in others.items()))
+        def ratio_of(stat) -> tuple[float, float, float]:
+            """twin / DDPG of one statistic of each seed's test returns up to `until`, Fieller's interval."""
+            return ratio_ci(*(np.array([stat(h.loc[h["step"] <= until, "test_return"]) for h in groups[k]])
+                              for k in ("ddpg", "twin-ddpg")))
+        also = "; ".join(f"{name} {r:.2f} [{a:.2f}, {b:.2f}]" for name, (r, a, b) in [
+            ("best test return", ratio_of(pd.Series.max)),
+            ("test return averaged over the run", ratio_of(pd.Series.mean))])
         add('the double-Q trick "about doubles" DDPG\'s return (twin DDPG / DDPG near 2)',
             f"twin / DDPG = {ratio:.2f} [{lo:.2f}, {hi:.2f}] (final test return; {also})" if not np.isnan(ratio)
             else "DDPG's return is not positive",

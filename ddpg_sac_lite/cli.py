@@ -116,9 +116,9 @@ def cmd_evaluate(args) -> int:
     episodes = config.eval_episodes if args.episodes is None else args.episodes
     if episodes < 1:
         raise ConfigError(f"--episodes {episodes}: evaluate needs at least one test episode, e.g. --episodes 10")
-    agent = load_agent(args.run_dir)
     if args.seed is not None and args.seed < 0:
         raise ConfigError(f"--seed {args.seed}: the environment takes seeds >= 0, e.g. --seed 0")
+    agent = load_agent(args.run_dir)
     seed = config.stream_seeds()["eval"] if args.seed is None else args.seed
     result = evaluate(agent, make_env(config.env_id), episodes, seed, gamma=config.gamma)
     # without checkpoint.pt the agent is the committed actor.pt alone, its critics untrained

@@ -145,7 +145,8 @@ def checkpoint_lost(run_dir: Path, checkpoint_every: int) -> bool:
         return False
     rows = pd.read_csv(progress, usecols=["step", "episode"])
     before = rows.loc[rows["step"] < checkpoint_every, "episode"]
-    return bool((rows.loc[rows["step"] >= checkpoint_every, "episode"] > (before.iloc[-1] if len(before) else 0)).any())
+    episodes_before = before.iloc[-1] if len(before) else 0
+    return bool((rows.loc[rows["step"] >= checkpoint_every, "episode"] > episodes_before).any())
 
 
 class Trainer:

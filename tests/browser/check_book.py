@@ -113,9 +113,8 @@ def main() -> int:
                 if not target.exists() or target.stat().st_size == 0:
                     problems.append(f"{name}: image {src} is missing")
             for src, alt in static.alts:
-                if not undescribed(src, alt):
-                    continue
-                problems.append(f"{name}: image {src} has no alt text (alt={alt!r})")
+                if undescribed(src, alt):
+                    problems.append(f"{name}: image {src} has no alt text (alt={alt!r})")
             for href in static.links:
                 url = urlparse(href)
                 if url.scheme or href.startswith("mailto:"):
