@@ -15,7 +15,7 @@ import torch
 from ddpg_sac_lite import CheckpointError, ConfigError, EnvError, TrainingDiverged, make_config, train
 from ddpg_sac_lite.cli import main
 from ddpg_sac_lite.config import Config
-from ddpg_sac_lite.train import TIMING_COLUMNS
+from ddpg_sac_lite.train import CHECKPOINT_PARTS, TIMING_COLUMNS
 
 SMALL = dict(total_steps=3000, warmup_steps=500, eval_every=500, eval_episodes=2, checkpoint_every=400,
              hidden_sizes=(32, 32), batch_size=64)
@@ -134,6 +134,8 @@ def test_a_checkpoint_without_a_part_is_reported_as_corrupt(tmp_path):
     train(cfg, run_dir=tmp_path / "run", pause_at=400)
     path = tmp_path / "run" / "checkpoint.pt"
     payload = torch.load(path, weights_only=False)
+    # the list read_checkpoint checks is what _save_checkpoint writes, less the two flags read with .get
+    assert set(payload) == set(CHECKPOINT_PARTS) | {"finished", "mid_episode"}
     torch.save({"agent": payload["agent"]}, path)
     with pytest.raises(CheckpointError, match="cannot be read .KeyError: .it has no step, optimizers, noise, "
                                               "buffer, loop, rng"):
