@@ -161,6 +161,35 @@ def short_of_budget(root: str | Path) -> list[str]:
     return short
 
 
+def final_returns(roots: dict[str, str | Path]) -> pd.DataFrame:
+    """Per result set and algorithm, index (set, algo): the final test return (mean of the last 5 evaluations) of
+    each run that reached its budget, as their mean, min and max, and the number of runs that ended before it
+    (diverged or stopped), whose last return is no final one. The exercises' reference results."""
+    rows = []
+    for name, root in roots.items():
+        short = set(short_of_budget(root))
+        for algo in ORDER:
+            files = sorted(Path(root, algo).glob("seed*/progress.csv"))
+            finished = [pd.read_csv(f) for f in files if f"{algo}/{f.parent.name}" not in short]
+            finals = np.array([window_mean(h, "test_return", h["step"].max()) for h in finished])
+            if files:
+                empty = not len(finals)
+                rows.append({"set": name, "algo": algo, "runs": len(files), "ended_early": len(files) - len(finals),
+                             **{f"final_{s}": np.nan if empty else float(getattr(finals, s)())
+                                for s in ("mean", "min", "max")}})
+    columns = ["set", "algo", "runs", "ended_early", "final_mean", "final_min", "final_max"]
+    return pd.DataFrame(rows, columns=columns).set_index(["set", "algo"])
+
+
+def final_range(row: pd.Series) -> str:
+    """One row of final_returns in words: the mean, the range over runs, and the runs that ended early."""
+    runs, early = int(row["runs"]), int(row["ended_early"])  # a row of mixed columns holds floats
+    if np.isnan(row["final_mean"]):
+        return f"no final return (all {runs} runs ended early)"
+    early = f", {early} of {runs} ended early" if early else ""
+    return f"{row['final_mean']:.0f} ({row['final_min']:.0f} to {row['final_max']:.0f}{early})"
+
+
 def summary(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
     """Per algorithm: final (mean of the last 5 evaluations up to `until`) and best test return, mean and 95% CI."""
     until = until or common_step(groups)

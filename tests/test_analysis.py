@@ -301,6 +301,30 @@ def test_short_of_budget_names_the_runs_that_did_not_reach_their_total_steps(tmp
     assert analysis.short_of_budget(tmp_path) == ["ddpg/seed1"]
 
 
+def test_final_returns_take_the_last_five_evaluations_of_finished_runs_and_count_the_others(tmp_path):
+    import json
+    # set "a": ddpg seeds 0-2, seed 2 stopped at 4000 of 10 000 steps; set "b": one sac run that stopped early
+    for name, algo, seed, last, final in [("a", "ddpg", 0, 10_000, 100.0), ("a", "ddpg", 1, 10_000, 300.0),
+                                          ("a", "ddpg", 2, 4000, 900.0), ("b", "sac", 0, 2000, 50.0)]:
+        d = tmp_path / name / algo / f"seed{seed}"
+        d.mkdir(parents=True)
+        (d / "config.json").write_text(json.dumps({"config": {"algo": algo, "total_steps": 10_000}}))
+        steps = np.arange(1, last // 1000 + 1) * 1000
+        # -1000 before the last five evaluations, so that a window of any other length shows in the mean
+        pd.DataFrame({"step": steps, "test_return": np.where(steps > last - 5000, final, -1000.0)}).to_csv(
+            d / "progress.csv", index=False)
+    table = analysis.final_returns({"a": tmp_path / "a", "b": tmp_path / "b"})
+    assert list(table.index) == [("a", "ddpg"), ("b", "sac")]
+    a = table.loc[("a", "ddpg")]
+    assert (a["runs"], a["ended_early"]) == (3, 1)
+    assert (a["final_mean"], a["final_min"], a["final_max"]) == (200.0, 100.0, 300.0)  # seed 2 left out
+    b = table.loc[("b", "sac")]
+    assert (b["runs"], b["ended_early"]) == (1, 1) and np.isnan(b["final_mean"])
+    assert analysis.final_range(a) == "200 (100 to 300, 1 of 3 ended early)"
+    assert analysis.final_range(b) == "no final return (all 1 runs ended early)"
+    assert analysis.final_returns({"none": tmp_path / "missing"}).empty
+
+
 def test_claims_show_the_measures_their_verdicts_do_not_read():
     """The twin / DDPG ratio of final returns decides its verdict; the best and whole-run ratios stand beside it.
     The DDPG actor-loss row shows the other algorithms' actor-loss slopes too."""

@@ -100,6 +100,15 @@ def test_bad_input_clear_error_nothing_written(tmp_path, capsys, argv, message):
     assert not run_dir.exists()
 
 
+def test_the_largest_seed_allowed_trains(tmp_path):
+    """The limit is torch's own, less the streams' offsets: the seed just below it is accepted and trains, well
+    past the 2**32 that numpy's legacy seeding would stop at."""
+    assert main(["train", "--algo", "sac", "--env", "Pendulum-v1", "--preset", "quick", "--steps", "100",
+                 "--seed", str(2**64 - 4), "--run-dir", str(tmp_path / "run"), "--no-progress",
+                 "--set", "eval_every=100", "--set", "warmup_steps=50", "--set", "eval_episodes=1"]) == 0
+    assert progress(tmp_path / "run")["step"].max() == 100
+
+
 def test_set_seed_is_the_run_seed(tmp_path):
     """--set seed=7 is the run's seed, as --seed 7 is: the command line's own default does not overwrite it."""
     common = ["train", "--algo", "sac", "--env", "Pendulum-v1", "--preset", "quick", "--steps", "200",
@@ -122,7 +131,8 @@ def test_resume_keeps_the_runs_own_length_and_refuses_to_cut_it(tmp_path, capsys
     assert f"--resume: {run} holds no run yet; starting a new one there" in capsys.readouterr().err
     before = {p.name: p.read_bytes() for p in run.iterdir()}
     assert main([*common, "--resume", "--steps", "600"]) == 2
-    assert "is at step 400 of its 800 steps, and --steps 600 would cut that budget short" in capsys.readouterr().err
+    assert ("is at step 400 of its 800 steps, and --steps 600 would cut that budget short; resume with --steps 800, "
+            "and use --pause-at STEP to stop earlier") in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in run.iterdir()} == before
     assert main([*common, "--resume"]) == 0  # the quick preset's total_steps is far longer than 800
     assert progress(run)["step"].max() == 800
@@ -613,7 +623,9 @@ def test_a_run_stopped_before_its_first_checkpoint_is_not_called_lost(tmp_path):
     assert not checkpoint_lost(tmp_path, 120)
     rows((50, 0), (100, 0), (150, 0), (250, 1))  # an episode ended after the row at 150: checkpointed
     assert checkpoint_lost(tmp_path, 120)
-    rows((100, 0), (200, 1), (300, 1))  # checkpoint_every=150: the episode that ended at 200 was checkpointed
+    # checkpoint_every=150: the episode counted at 200 ended after 100, before or after 150; the rows cannot
+    # tell, and the run is refused either way (the safe side)
+    rows((100, 0), (200, 1), (300, 1))
     assert checkpoint_lost(tmp_path, 150)
     (tmp_path / "checkpoint.pt").write_bytes(b"")
     assert not checkpoint_lost(tmp_path, 120)
