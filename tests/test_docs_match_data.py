@@ -237,3 +237,28 @@ def test_readme_names_the_date_commit_and_machine_its_tables_were_measured_at():
     den = pd.read_csv(ROOT / "benchmarks" / "denormals.csv")
     (date, commit), = den[["date", "commit"]].drop_duplicates().itertuples(index=False)
     assert f"on {date} at commit {commit[:7]}, nothing else running" in readme
+
+
+def test_exercise_references_are_runs_of_the_exercises_commands():
+    """The reference results read results/exercises/: each set holds seeds 0-2 of the algorithms, steps and the one
+    changed setting that its exercise's text names, on Pendulum-v1 with the quick preset's networks."""
+    from ddpg_sac_lite import make_config
+    from ddpg_sac_lite.noise import OrnsteinUhlenbeckNoise
+    ou_std = OrnsteinUhlenbeckNoise(1, 0.15, 0.2, 1.0, seed=0).stationary_variance() ** 0.5  # the exercise's S
+    sets = {"ddpg-noise/ou": (["ddpg"], 8000, {"noise": "ou", "noise_sigma": 0.2, "noise_dt": 1.0}),
+            "ddpg-noise/gaussian": (["ddpg"], 8000, {"noise": "gaussian", "noise_sigma": ou_std}),
+            **{f"sac-alpha/alpha-{a}": (["sac"], 8000, {"autotune_alpha": False, "alpha": float(a)})
+               for a in ["0.01", "0.2", "1.0"]},
+            **{f"critic-lr/critic_lr-{lr}": (["ddpg", "twin-ddpg"], 10_000, {"critic_lr": float(lr)})
+               for lr in ["0.001", "0.003", "0.01"]}}
+    root = ROOT / "results" / "exercises"
+    # root/SET/ALGO/seedS/progress.csv: no set that the chapters do not read, none missing
+    assert {str(p.parents[2].relative_to(root)) for p in root.glob("**/seed*/progress.csv")} == set(sets)
+    for name, (algos, steps, changed) in sets.items():
+        configs = analysis.run_configs(root / name)
+        assert sorted((c.algo, c.seed) for c in configs) == [(a, s) for a in algos for s in range(3)], name
+        for c in configs:
+            quick = make_config(c.algo, "Pendulum-v1", "quick")
+            assert (c.env_id, c.total_steps, c.hidden_sizes) == ("Pendulum-v1", steps, quick.hidden_sizes), name
+            assert all(getattr(c, k) == v for k, v in changed.items()), name
+        assert not analysis.short_of_budget(root / name), name
