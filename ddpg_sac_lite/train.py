@@ -2,7 +2,8 @@
 
 A run directory holds config.json (the config and where it ran), segments.jsonl (the commit and machine of every
 start and resume), progress.csv (one row every eval_every steps),
-checkpoint.pt (everything needed to continue bit for bit) and, when finished, actor.pt (final actor weights).
+checkpoint.pt (everything needed to continue bit for bit), when finished, actor.pt (final actor weights), and
+.lock, which one trainer at a time holds.
 Checkpoints are taken at episode ends, so the environment's only state to save is its random generator. The one
 exception is the last checkpoint of a run that reaches total_steps mid-episode. Extending a finished run (--resume
 with more --steps) repeats a run trained that long at once only if it ended at an episode end on the eval_every
@@ -13,6 +14,10 @@ from __future__ import annotations
 
 import io
 import json
+try:
+    import fcntl
+except ImportError:  # Windows: run directories go unlocked
+    fcntl = None
 import math
 import os
 import platform
@@ -118,6 +123,21 @@ def atomic_write(path: Path, write: Callable[[io.BufferedWriter], None]) -> None
         tmp.unlink(missing_ok=True)  # what a failed write left, if anything
 
 
+def lock_run_dir(run_dir: Path) -> io.TextIOWrapper:
+    """Hold run_dir/.lock while the returned file is open: a second trainer on the same run directory stops with a
+    clear error instead of interleaving its rows and checkpoints with the first one's."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    lock = open(run_dir / ".lock", "w")
+    if fcntl is not None:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()
+            raise CheckpointError(f"{run_dir} is in use: another process is training in it. Wait for that one "
+                                  "to end, or choose another --run-dir") from None
+    return lock
+
+
 @dataclass
 class LoopState:
     """The loop's counters and the sums of the current logging window (all small, all checkpointed)."""
@@ -177,8 +197,20 @@ class Trainer:
         self.state = LoopState()
         self.obs, _ = self.env.reset(seed=seeds["env"])
         self.episode_return = 0.0
+        self._lock = None
         if self.run_dir is not None:
-            self._open_run_dir(resume)
+            self._lock = lock_run_dir(self.run_dir)
+            try:
+                self._open_run_dir(resume)
+            except BaseException:
+                self.close()
+                raise
+
+    def close(self) -> None:
+        """Let go of the run directory, for another trainer to continue it."""
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
 
     # ---- run directory ----
     @property
@@ -483,7 +515,11 @@ def train(config: Config, run_dir: str | Path | None = None, callback: Callable[
     callback(row) is called after every progress row, e.g. to plot live.
     pause_at: see Trainer.run.
     """
-    return Trainer(config, run_dir, resume, callback, progress_bar).run(pause_at)
+    trainer = Trainer(config, run_dir, resume, callback, progress_bar)
+    try:
+        return trainer.run(pause_at)
+    finally:
+        trainer.close()
 
 
 def read_meta(run_dir: str | Path) -> dict:

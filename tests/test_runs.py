@@ -139,6 +139,26 @@ def test_resume_keeps_the_runs_own_length_and_refuses_to_cut_it(tmp_path, capsys
     assert json.loads((run / "config.json").read_text())["config"]["total_steps"] == 800
 
 
+def test_a_run_directory_in_use_is_refused_and_free_again_after_a_failed_run(tmp_path):
+    """One trainer per run directory: a second one stops with a clear error and changes nothing; the lock is
+    released when a run ends, even by an error, so that the run can then be resumed in the same process."""
+    from ddpg_sac_lite.train import lock_run_dir
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", **SMALL)
+    run = tmp_path / "run"
+    train(cfg, run_dir=run, pause_at=400)
+    before = {p.name: p.read_bytes() for p in run.iterdir()}
+    holder = lock_run_dir(run)  # as another process training in it would
+    with pytest.raises(CheckpointError, match="is in use: another process is training in it. Wait for that one"):
+        train(cfg, run_dir=run, resume=True)
+    assert {p.name: p.read_bytes() for p in run.iterdir()} == before
+    holder.close()
+    # a refusal inside the run directory releases it too, although its traceback keeps that trainer alive
+    with pytest.raises(CheckpointError, match="already holds a run; pass --resume") as refused:
+        train(cfg, run_dir=run)
+    _, history = train(cfg, run_dir=run, resume=True)
+    assert history["step"].max() == cfg.total_steps and refused.traceback
+
+
 def test_a_checkpoint_without_a_part_is_reported_as_corrupt(tmp_path):
     cfg = make_config("ddpg", "Pendulum-v1", "quick", **{**SMALL, "total_steps": 800})
     train(cfg, run_dir=tmp_path / "run", pause_at=400)
