@@ -14,7 +14,7 @@ import warnings
 import torch
 
 from .buffer import Batch
-from .config import Config
+from .config import Config, resolve_device
 from .losses import bellman_loss, soft_update
 from .networks import CriticEnsemble, frozen
 from .numerics import (bf16_matmul_inputs, denormals_flushed, has_amx, has_bf16_matmul,
@@ -47,8 +47,7 @@ class OffPolicyAgent(torch.nn.Module):
             warnings.warn("precision='bf32' rounds matrix inputs to bf16 only on CPUs with AMX;"
                           " this CPU has none, so the updates run in plain fp32",
                           UpdateSettingWarning)
-        on_cpu = config.device == "cpu" or (config.device == "auto"
-                                            and not torch.cuda.is_available())
+        on_cpu = resolve_device(config.device).type == "cpu"
         if config.precision == "bf16" and on_cpu and not has_bf16_matmul():
             warnings.warn("precision='bf16' on a CPU without bf16 matrix instructions (AMX or"
                           " AVX512-BF16): torch emulates the bf16 products, so the updates run"

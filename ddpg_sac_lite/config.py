@@ -16,6 +16,16 @@ class ConfigError(ValueError):
     """A configuration that cannot run; the message names the problem and the fix."""
 
 
+def resolve_device(name: str) -> "torch.device":
+    """The torch device that Config.device names: 'auto' is CUDA where torch sees it, else the CPU."""
+    import torch  # here, not at the top: the presets and validation need no torch
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ConfigError("device='cuda' but torch sees no CUDA device; use --device cpu or auto")
+    return torch.device(name)
+
+
 @dataclass
 class Config:
     """Everything that defines a run. Field names follow the paper's symbols where it has one."""

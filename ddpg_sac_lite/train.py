@@ -37,7 +37,7 @@ from . import __version__
 from .agent import UpdateSettingWarning
 from .numerics import has_amx
 from .buffer import ReplayBuffer
-from .config import Config, ConfigError
+from .config import Config, ConfigError, resolve_device
 from .ddpg import DDPG
 from .envs import ActionScaler, make_env
 from .evaluate import evaluate
@@ -65,14 +65,6 @@ def agent_optimizers(agent) -> dict:
     """{name: optimizer} of an agent, as a checkpoint stores them (SAC's temperature has one only when learned)."""
     names = ["actor_optimizer", "critic_optimizer", "alpha_optimizer"]
     return {n: getattr(agent, n) for n in names if hasattr(agent, n)}
-
-
-def resolve_device(name: str) -> torch.device:
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    if name == "cuda" and not torch.cuda.is_available():
-        raise ConfigError("device='cuda' but torch sees no CUDA device; use --device cpu or auto")
-    return torch.device(name)
 
 
 def machine_info() -> dict:
