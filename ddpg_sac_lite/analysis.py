@@ -185,7 +185,7 @@ def final_range(row: pd.Series) -> str:
     """One row of final_returns in words: the mean, the range over runs, and the runs that ended early."""
     runs, early = int(row["runs"]), int(row["ended_early"])  # a row of mixed columns holds floats
     if np.isnan(row["final_mean"]):
-        return f"no final return (all {runs} runs ended early)"
+        return f"no final return ({'the run' if runs == 1 else f'all {runs} runs'} ended early)"
     early = f", {early} of {runs} ended early" if early else ""
     return f"{row['final_mean']:.0f} ({row['final_min']:.0f} to {row['final_max']:.0f}{early})"
 

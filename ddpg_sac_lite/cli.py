@@ -15,7 +15,7 @@ from .config import ALGOS, PRESETS, Config, ConfigError, make_config, parse_over
 from .envs import EnvError, make_env
 from .evaluate import evaluate
 from .train import (TIMING_COLUMNS, CheckpointError, TrainingDiverged, checkpoint_lost, load_agent, load_run,
-                    read_meta, train)
+                    lock_run_dir, read_meta, train, unlock_run_dir)
 
 
 def _train_args(p: argparse.ArgumentParser) -> None:
@@ -280,7 +280,12 @@ def _advance(todo: list[tuple[str, int, Path]], args, pause_at: int | None) -> i
                 cmd += ["--set", pair]
             if pause_at:
                 cmd += ["--pause-at", str(pause_at)]
-            d.mkdir(parents=True, exist_ok=True)
+            try:  # a run that another process trains: leave it, and its log, alone
+                unlock_run_dir(lock_run_dir(d))
+            except CheckpointError as e:
+                print(f"skip {algo} seed {seed}: {e}", flush=True)
+                failures += 1
+                continue
             log = open(d / "train.log", "a")
             print(f"start {algo} seed {seed}: {' '.join(cmd)}", flush=True)
             running.append((subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), f"{algo} seed {seed}", log))

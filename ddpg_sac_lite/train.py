@@ -2,8 +2,8 @@
 
 A run directory holds config.json (the config and where it ran), segments.jsonl (the commit and machine of every
 start and resume), progress.csv (one row every eval_every steps),
-checkpoint.pt (everything needed to continue bit for bit), when finished, actor.pt (final actor weights), and
-.lock, which one trainer at a time holds.
+checkpoint.pt (everything needed to continue bit for bit) and, when finished, actor.pt (final actor weights). One
+trainer at a time holds a lock on the directory itself.
 Checkpoints are taken at episode ends, so the environment's only state to save is its random generator. The one
 exception is the last checkpoint of a run that reaches total_steps mid-episode. Extending a finished run (--resume
 with more --steps) repeats a run trained that long at once only if it ended at an episode end on the eval_every
@@ -115,19 +115,28 @@ def atomic_write(path: Path, write: Callable[[io.BufferedWriter], None]) -> None
         tmp.unlink(missing_ok=True)  # what a failed write left, if anything
 
 
-def lock_run_dir(run_dir: Path) -> io.TextIOWrapper:
-    """Hold run_dir/.lock while the returned file is open: a second trainer on the same run directory stops with a
-    clear error instead of interleaving its rows and checkpoints with the first one's."""
+def lock_run_dir(run_dir: Path) -> int | None:
+    """Lock run_dir until unlock_run_dir(the returned descriptor): a second trainer on the same run directory stops
+    with a clear error instead of interleaving its rows and checkpoints with the first one's. The lock is on the
+    directory itself, so it writes no file; a process that dies lets go of it. None where there is no flock."""
     run_dir.mkdir(parents=True, exist_ok=True)
-    lock = open(run_dir / ".lock", "w")
-    if fcntl is not None:
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            lock.close()
+    if fcntl is None:
+        return None
+    fd = os.open(run_dir, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as e:
+        os.close(fd)
+        if isinstance(e, BlockingIOError):
             raise CheckpointError(f"{run_dir} is in use: another process is training in it. Wait for that one "
                                   "to end, or choose another --run-dir") from None
-    return lock
+        raise
+    return fd
+
+
+def unlock_run_dir(fd: int | None) -> None:
+    if fd is not None:
+        os.close(fd)
 
 
 @dataclass
@@ -200,9 +209,8 @@ class Trainer:
 
     def close(self) -> None:
         """Let go of the run directory, for another trainer to continue it."""
-        if self._lock is not None:
-            self._lock.close()
-            self._lock = None
+        unlock_run_dir(self._lock)
+        self._lock = None
 
     # ---- run directory ----
     @property

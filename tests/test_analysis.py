@@ -321,7 +321,7 @@ def test_final_returns_take_the_last_five_evaluations_of_finished_runs_and_count
     b = table.loc[("b", "sac")]
     assert (b["runs"], b["ended_early"]) == (1, 1) and np.isnan(b["final_mean"])
     assert analysis.final_range(a) == "200 (100 to 300, 1 of 3 ended early)"
-    assert analysis.final_range(b) == "no final return (all 1 runs ended early)"
+    assert analysis.final_range(b) == "no final return (the run ended early)"
     assert analysis.final_returns({"none": tmp_path / "missing"}).empty
 
 

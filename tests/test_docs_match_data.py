@@ -245,7 +245,8 @@ def test_exercise_references_are_runs_of_the_exercises_commands():
     from ddpg_sac_lite import make_config
     from ddpg_sac_lite.noise import OrnsteinUhlenbeckNoise
     ou_std = OrnsteinUhlenbeckNoise(1, 0.15, 0.2, 1.0, seed=0).stationary_variance() ** 0.5  # the exercise's S
-    sets = {"ddpg-noise/ou": (["ddpg"], 8000, {"noise": "ou", "noise_sigma": 0.2, "noise_dt": 1.0}),
+    sets = {"ddpg-noise/ou": (["ddpg"], 8000, {"noise": "ou", "noise_sigma": 0.2, "noise_theta": 0.15,
+                                                 "noise_dt": 1.0}),
             "ddpg-noise/gaussian": (["ddpg"], 8000, {"noise": "gaussian", "noise_sigma": ou_std}),
             **{f"sac-alpha/alpha-{a}": (["sac"], 8000, {"autotune_alpha": False, "alpha": float(a)})
                for a in ["0.01", "0.2", "1.0"]},
@@ -257,8 +258,7 @@ def test_exercise_references_are_runs_of_the_exercises_commands():
     for name, (algos, steps, changed) in sets.items():
         configs = analysis.run_configs(root / name)
         assert sorted((c.algo, c.seed) for c in configs) == [(a, s) for a in algos for s in range(3)], name
-        for c in configs:
-            quick = make_config(c.algo, "Pendulum-v1", "quick")
-            assert (c.env_id, c.total_steps, c.hidden_sizes) == ("Pendulum-v1", steps, quick.hidden_sizes), name
-            assert all(getattr(c, k) == v for k, v in changed.items()), name
+        for c in configs:  # the whole config: the chapters' wording leans on eval_every and the networks too
+            asked = make_config(c.algo, "Pendulum-v1", "quick", total_steps=steps, seed=c.seed, **changed)
+            assert c.to_dict() == asked.to_dict(), name
         assert not analysis.short_of_budget(root / name), name

@@ -15,7 +15,7 @@ import torch
 from ddpg_sac_lite import CheckpointError, ConfigError, EnvError, TrainingDiverged, make_config, train
 from ddpg_sac_lite.cli import main
 from ddpg_sac_lite.config import Config
-from ddpg_sac_lite.train import CHECKPOINT_PARTS, TIMING_COLUMNS
+from ddpg_sac_lite.train import CHECKPOINT_PARTS, TIMING_COLUMNS, fcntl, lock_run_dir, unlock_run_dir
 
 SMALL = dict(total_steps=3000, warmup_steps=500, eval_every=500, eval_episodes=2, checkpoint_every=400,
              hidden_sizes=(32, 32), batch_size=64)
@@ -139,19 +139,23 @@ def test_resume_keeps_the_runs_own_length_and_refuses_to_cut_it(tmp_path, capsys
     assert json.loads((run / "config.json").read_text())["config"]["total_steps"] == 800
 
 
-def test_a_run_directory_in_use_is_refused_and_free_again_after_a_failed_run(tmp_path):
-    """One trainer per run directory: a second one stops with a clear error and changes nothing; the lock is
-    released when a run ends, even by an error, so that the run can then be resumed in the same process."""
-    from ddpg_sac_lite.train import lock_run_dir
+@pytest.mark.skipif(fcntl is None, reason="no flock here (Windows): run directories go unlocked")
+def test_a_run_directory_in_use_is_refused_and_free_again_after_a_failed_run(tmp_path, capsys):
+    """One trainer per run directory: a second one stops with a clear error and changes nothing, and reproduce
+    skips the run without touching its log; the lock is released when a run ends, even by an error, so that the
+    run can then be resumed in the same process."""
     cfg = make_config("ddpg", "Pendulum-v1", "quick", **SMALL)
-    run = tmp_path / "run"
+    run = tmp_path / "ddpg" / "seed0"
     train(cfg, run_dir=run, pause_at=400)
     before = {p.name: p.read_bytes() for p in run.iterdir()}
     holder = lock_run_dir(run)  # as another process training in it would
     with pytest.raises(CheckpointError, match="is in use: another process is training in it. Wait for that one"):
         train(cfg, run_dir=run, resume=True)
-    assert {p.name: p.read_bytes() for p in run.iterdir()} == before
-    holder.close()
+    assert main(["reproduce", "--out", str(tmp_path), "--env", "Pendulum-v1", "--algos", "ddpg", "--seeds", "0",
+                 "--steps", "3000"]) == 1
+    assert f"skip ddpg seed 0: {run} is in use" in capsys.readouterr().out
+    assert {p.name: p.read_bytes() for p in run.iterdir()} == before  # no file written, no train.log either
+    unlock_run_dir(holder)
     # a refusal inside the run directory releases it too, although its traceback keeps that trainer alive
     with pytest.raises(CheckpointError, match="already holds a run; pass --resume") as refused:
         train(cfg, run_dir=run)
