@@ -360,7 +360,8 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
     A verdict is "supported" or "not supported" only where a 95% interval over seeds (Welch's t interval of a
     difference of means, the one-sample t interval of a mean of per-seed values against a threshold, Fieller's of
     a ratio: see stats) settles the question; where it does not, it is "inconclusive", with what these seeds
-    cannot tell apart. The ordering claim lists the outcome of each of its two comparisons.
+    cannot tell apart. The ordering claim lists the outcome of each of its comparisons: SAC against twin DDPG and twin
+    DDPG against DDPG, at training and at test time.
     """
     until = until or common_step(groups)
     test, train = _finals(groups, until), _finals(groups, until, "train_return")
@@ -408,7 +409,7 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
         one_seed = min(len(d), len(t)) < 2
         if one_seed:
             lo = hi = np.nan
-        about_double = (1.5, 2.5)  # "about doubles": within a quarter of a factor of 2
+        about_double = (1.5, 2.5)  # "almost doubling": within a quarter of a factor of 2
         holds = (None if np.isnan(ratio) or one_seed else True if about_double[0] <= lo and hi <= about_double[1]
                  else False if hi < about_double[0] or lo > about_double[1] else None)
         # the verdict reads the final return, as the other claims do; the best and the run's average read the
@@ -420,7 +421,7 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
         also = "; ".join(f"{name} {r:.2f} [{a:.2f}, {b:.2f}]" for name, (r, a, b) in [
             ("best test return", ratio_of(pd.Series.max)),
             ("test return averaged over the run", ratio_of(pd.Series.mean))])
-        add('the double-Q trick "about doubles" DDPG\'s return (twin DDPG / DDPG near 2)',
+        add('the double-Q trick is "almost doubling" DDPG\'s return (twin DDPG / DDPG near 2)',
             f"twin / DDPG = {ratio:.2f} [{lo:.2f}, {hi:.2f}] (final test return; {also})" if not np.isnan(ratio)
             else "DDPG's return is not positive",
             holds, f"its interval lies {'above' if lo > about_double[1] else 'below'} {about_double[0]}-{about_double[1]}",

@@ -332,7 +332,7 @@ def test_claims_show_the_measures_their_verdicts_do_not_read():
               for h in runs(1000.0, steps=100)]
     groups = {"ddpg": peaked, "twin-ddpg": runs(2000.0, steps=100, seed=1), "sac": runs(3000.0, steps=100, seed=2)}
     table = analysis.claims(groups).set_index("claim")
-    numbers = table.filter(like="about doubles", axis=0)["our numbers"].iloc[0]
+    numbers = table.filter(like="almost doubling", axis=0)["our numbers"].iloc[0]
     def ratio(pattern: str) -> float:
         return float(re.search(pattern + r" (\d+\.\d\d) \[", numbers).group(1))
     assert ratio("twin / DDPG =") == pytest.approx(4.0, rel=0.02)  # 2000 against DDPG's final 500

@@ -121,6 +121,16 @@ def test_plain_code_blocks_fit_the_column(chapter):
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.name)
+def test_figure_alt_texts_are_one_line(chapter):
+    """A directive option does not continue on the next line: Sphinx would cut the alt text there and make the
+    rest the figure's caption."""
+    lines = chapter.read_text().splitlines()
+    broken = [n + 1 for n, line in enumerate(lines[:-1]) if line.lstrip().startswith(":alt:")
+              and lines[n + 1].strip() and not lines[n + 1].lstrip().startswith((":", "`"))]
+    assert not broken, f"{chapter.name}: alt texts continued on the next line, at lines {broken}"
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.name)
 def test_visible_code_cells_fit_the_column(chapter):
     long = [f"line {start + k}: {len(l)}" for start, cell in visible_cells(chapter)
             for k, l in enumerate(cell) if len(l) > WIDTH]

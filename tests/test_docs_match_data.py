@@ -262,3 +262,14 @@ def test_exercise_references_are_runs_of_the_exercises_commands():
             asked = make_config(c.algo, "Pendulum-v1", "quick", total_steps=steps, seed=c.seed, **changed)
             assert c.to_dict() == asked.to_dict(), name
         assert not analysis.short_of_budget(root / name), name
+
+
+def test_the_committed_sets_first_command_predates_the_flush_field():
+    """The Experiments chapter says so, and that the retrain needs --set flush_denormals=false; it reads this set as
+    the bf16 one."""
+    import json
+    root = ROOT / analysis.RESULTS
+    first = json.loads((root / "sac" / "seed0" / "segments.jsonl").read_text().splitlines()[0])
+    assert "flush_denormals" not in " ".join(first["command"])
+    assert analysis.config_values(root, "flush_denormals") == {False}
+    assert analysis.config_values(root, "precision") == {"bf16"}  # "the set the Experiments chapter reads"
