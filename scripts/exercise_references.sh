@@ -20,6 +20,15 @@ for seed in 0 1 2; do
     wait
 done
 
+# Twin critics, exercise 2: twin DDPG's actor on min(Q1, Q2) and on Q1, 8000 steps
+for actor_q in min q1; do
+    for seed in 0 1 2; do
+        "$PY" -m ddpg_sac_lite train --algo twin-ddpg "${quick[@]}" --steps 8000 --seed $seed \
+            --run-dir $OUT/twin-actor-q/$actor_q/twin-ddpg/seed$seed --set actor_q=$actor_q &
+    done
+    wait
+done
+
 # SAC, exercise 1: a fixed temperature of 0.01, 0.2 and 1.0, 8000 steps
 for alpha in 0.01 0.2 1.0; do
     for seed in 0 1 2; do
