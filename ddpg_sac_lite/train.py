@@ -241,7 +241,8 @@ class Trainer:
                 if self.config.total_steps > stored["total_steps"]:  # an extension
                     meta["config"]["total_steps"] = self.config.total_steps
                     atomic_write(config_path, lambda f: f.write(json.dumps(meta, indent=2).encode()))
-                self._log_segment()
+                if self.state.step < self.config.total_steps:  # a finished run trains no segment
+                    self._log_segment()
                 return
             if checkpoint_lost(self.run_dir, self.config.checkpoint_every):
                 logged = pd.read_csv(self.run_dir / "progress.csv")["step"].max()

@@ -53,10 +53,10 @@ def test_kill_9_then_resume_equals_uninterrupted(tmp_path):
     assert len(progress(killed)) < 6, "the run finished before it was killed; the test proves nothing"
     subprocess.run(cmd + ["--run-dir", str(killed), "--resume"], check=True, capture_output=True)
     assert progress(killed).equals(progress(tmp_path / "full"))
-    # resuming a finished run changes nothing
-    before = (killed / "progress.csv").read_bytes()
+    # resuming a finished run changes nothing, not even its record of segments
+    before = {p.name: p.read_bytes() for p in killed.iterdir()}
     subprocess.run(cmd + ["--run-dir", str(killed), "--resume"], check=True, capture_output=True)
-    assert (killed / "progress.csv").read_bytes() == before
+    assert {p.name: p.read_bytes() for p in killed.iterdir()} == before
 
 
 def test_extending_a_finished_run_matches_a_longer_run(tmp_path):
