@@ -248,6 +248,7 @@ def test_exercise_references_are_runs_of_the_exercises_commands():
     sets = {"ddpg-noise/ou": (["ddpg"], 8000, {"noise": "ou", "noise_sigma": 0.2, "noise_theta": 0.15,
                                                  "noise_dt": 1.0}),
             "ddpg-noise/gaussian": (["ddpg"], 8000, {"noise": "gaussian", "noise_sigma": ou_std}),
+            **{f"twin-actor-q/{q}": (["twin-ddpg"], 8000, {"actor_q": q}) for q in ["min", "q1"]},
             **{f"sac-alpha/alpha-{a}": (["sac"], 8000, {"autotune_alpha": False, "alpha": float(a)})
                for a in ["0.01", "0.2", "1.0"]},
             **{f"critic-lr/critic_lr-{lr}": (["ddpg", "twin-ddpg"], 10_000, {"critic_lr": float(lr)})
