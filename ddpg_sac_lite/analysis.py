@@ -193,7 +193,7 @@ def final_range(row: pd.Series) -> str:
 def summary(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> pd.DataFrame:
     """Per algorithm: final (mean of the last 5 evaluations up to `until`) and best test return, mean and 95% CI."""
     until = until or common_step(groups)
-    test, train = _finals(groups, until), _finals(groups, until, "train_return")
+    test, train = finals_per_seed(groups, until), finals_per_seed(groups, until, "train_return")
     rows = []
     for algo, histories in groups.items():
         best = np.array([h.loc[h["step"] <= until, "test_return"].max() for h in histories])
@@ -327,7 +327,7 @@ def trend(histories: list[pd.DataFrame], column: str, until: int) -> float:
     return float(np.polyfit(steps[half] / 1e5, values.mean(axis=0)[half], 1)[0])
 
 
-def _finals(groups, until: int, column: str = "test_return") -> dict[str, np.ndarray]:
+def finals_per_seed(groups, until: int, column: str = "test_return") -> dict[str, np.ndarray]:
     """{algo: the final value of `column` per seed}, final meaning the mean of the last 5 rows up to `until`."""
     return {a: np.array([window_mean(h, column, until) for h in hs]) for a, hs in groups.items()}
 
@@ -364,7 +364,7 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
     DDPG against DDPG, at training and at test time.
     """
     until = until or common_step(groups)
-    test, train = _finals(groups, until), _finals(groups, until, "train_return")
+    test, train = finals_per_seed(groups, until), finals_per_seed(groups, until, "train_return")
     have = set(groups)
     out = []
 
@@ -432,7 +432,7 @@ def claims(groups: dict[str, list[pd.DataFrame]], until: int | None = None) -> p
         # one ratio of the critic estimate to the measured return per seed; the paper's claim has two parts: DDPG's
         # critic overestimates (its ratio is above 1), and twin DDPG's does so less
         pair = {a: groups[a] for a in ("ddpg", "twin-ddpg")}
-        q, mc = _finals(pair, until, "q_pred"), _finals(pair, until, "mc_return")
+        q, mc = finals_per_seed(pair, until, "q_pred"), finals_per_seed(pair, until, "mc_return")
         logged = all(np.isfinite(x).all() for x in [*q.values(), *mc.values()])
         measurable = logged and all((m > 0).all() for m in mc.values())
         bias = {a: q[a] / mc[a] for a in q}
