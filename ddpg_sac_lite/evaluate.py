@@ -26,10 +26,10 @@ def discounted_returns(rewards: np.ndarray, gamma: float) -> np.ndarray:
 
 
 @torch.inference_mode()
-def evaluate(agent, env, seeds: list[int], gamma: float | None = None) -> dict:
+def evaluate(agent, env, seeds: list[int], gamma: float) -> dict:
     """Run one deterministic episode per environment seed in `seeds`.
 
-    Returns the mean and std of the undiscounted returns and, when gamma is given, the critic's mean estimate
+    Returns the mean and std of the undiscounted returns, the critic's mean estimate
     q_pred = min_i Q_i(s_t, mu(s_t)) and the mean discounted Monte Carlo return mc_return over the same states
     (states within TAIL_MARGIN steps of a time-limit truncation are left out: their return is cut short).
     """
@@ -39,26 +39,21 @@ def evaluate(agent, env, seeds: list[int], gamma: float | None = None) -> dict:
     for seed in seeds:
         obs, _ = env.reset(seed=int(seed))
         done, rewards, qs = False, [], []
-        truncated = False
         while not done:
             o = torch.as_tensor(obs, dtype=torch.float32, device=device).unsqueeze(0)
             a = agent.act(o)
-            if gamma is not None:
-                qs.append(agent.critic(o, a).min(dim=0).values)  # as the targets reduce theirs
+            qs.append(agent.critic(o, a).min(dim=0).values)  # as the targets reduce theirs
             obs, r, terminated, truncated, _ = env.step(scaler.to_env(a.squeeze(0).cpu().numpy()))
             rewards.append(float(r))
             done = terminated or truncated
         returns.append(sum(rewards))
-        if gamma is not None:
-            keep = len(rewards) - (min(TAIL_MARGIN, len(rewards) // 2) if truncated else 0)
-            if keep > 0:
-                q_pred.append(torch.cat(qs[:keep]).cpu().numpy())
-                mc.append(discounted_returns(np.array(rewards), gamma)[:keep])
-    out = {"test_return": float(np.mean(returns)), "test_return_std": float(np.std(returns))}
-    if gamma is not None:
-        out["q_pred"] = float(np.concatenate(q_pred).mean()) if q_pred else float("nan")
-        out["mc_return"] = float(np.concatenate(mc).mean()) if mc else float("nan")
-    return out
+        keep = len(rewards) - (min(TAIL_MARGIN, len(rewards) // 2) if truncated else 0)
+        if keep > 0:
+            q_pred.append(torch.cat(qs[:keep]).cpu().numpy())
+            mc.append(discounted_returns(np.array(rewards), gamma)[:keep])
+    return {"test_return": float(np.mean(returns)), "test_return_std": float(np.std(returns)),
+            "q_pred": float(np.concatenate(q_pred).mean()) if q_pred else float("nan"),
+            "mc_return": float(np.concatenate(mc).mean()) if mc else float("nan")}
 
 
 def random_policy_episodes(env_id: str, episodes: int = 5, seed: int = 0) -> tuple[list[float], list[int]]:

@@ -88,11 +88,6 @@ def test_ratio_ci_is_unbounded_when_the_denominator_may_be_zero():
     assert ratio == 2.0 and 1.9 < lo < 2.0 < hi < 2.1
 
 
-def verdicts(groups) -> dict[str, str]:
-    table = analysis.claims(groups)
-    return dict(zip(table["claim"].str.split(" ").str[:3].str.join(" "), table["verdict"]))
-
-
 def test_overestimation_removes_the_soft_critics_entropy_bonus():
     hist = runs(100.0)
     for h in hist:

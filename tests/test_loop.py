@@ -56,7 +56,7 @@ def test_evaluation_acts_with_the_deterministic_policy():
     def refuse(obs):
         raise AssertionError("evaluate called the exploration policy")
     agent.explore = refuse
-    first, second = evaluate(agent, env, [0, 1]), evaluate(agent, env, [0, 1])
+    first, second = evaluate(agent, env, [0, 1], 0.99), evaluate(agent, env, [0, 1], 0.99)
     assert first == second  # deterministic: the same returns twice
 
 
