@@ -58,8 +58,9 @@ class ActorCritic(torch.nn.Module):
         self.noise = None  # the DDPG family's exploration noise process
         self.critic_steps = 0
 
-    def generator(self, stream: str) -> torch.Generator:
-        """A torch generator on the agent's device for one of config.STREAMS, seeded by stream_seeds."""
+    def make_generator(self, stream: str) -> torch.Generator:
+        """A new torch generator on the agent's device for one of config.STREAMS, seeded by stream_seeds and kept
+        in self.generators, so that checkpoints save its state."""
         self.generators[stream] = torch.Generator(self.device).manual_seed(self.seeds[stream])
         return self.generators[stream]
 
@@ -69,7 +70,7 @@ class ActorCritic(torch.nn.Module):
         critic_loss, stats = self.critic_loss(batch)
         gradient_step(self.critic_optimizer, critic_loss)
         self.critic_steps += 1
-        if self.critic_steps % self.config.policy_delay:  # TD3 steps the rest every 2nd time
+        if self.critic_steps % self.config.policy_delay:  # the rest steps every policy_delay-th time (TD3: 2nd)
             return stats
         with frozen(self.critic):  # no gradients for the critics' weights: the actor step needs none
             actor_loss, actor_stats = self.actor_loss(batch)
@@ -87,7 +88,7 @@ class ActorCritic(torch.nn.Module):
         """The test-time (deterministic) action in [-1, 1]^D."""
         return self.actor(obs)
 
-    # a checkpoint of state_dict() then also holds the random streams and TD3's step count, and resumes exactly
+    # a checkpoint of state_dict() then also holds the random streams and the critic step count, and resumes exactly
     def get_extra_state(self) -> dict:
         return {"critic_steps": self.critic_steps,
                 "generators": {name: g.get_state() for name, g in self.generators.items()},

@@ -56,6 +56,6 @@ class ReplayBuffer:
 
     def load_state_dict(self, state: dict) -> None:
         self.size, self.pos = state["size"], state["pos"]
-        self.generator.set_state(state["generator"])
+        self.generator.set_state(state["generator"].cpu())  # a checkpoint loaded onto CUDA moved it there
         for k, v in state["storage"].items():
             self.storage[k][: self.size] = v.to(self.device)

@@ -20,26 +20,26 @@ class DDPG(ActorCritic):
     def __init__(self, config: Config, obs_dim: int, act_dim: int, device="cpu"):
         actor = DeterministicActor(obs_dim, act_dim, config.hidden_sizes)
         super().__init__(config, obs_dim, act_dim, actor, device)
-        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)  # mu_phi_bar starts equal to mu_phi
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)  # mu_bar starts equal to mu_phi
         self.targets.append((self.actor_target, self.actor))
         self.noise = make_noise(config.noise, act_dim, config.noise_theta, config.noise_sigma, config.noise_dt,
                                 seed=self.seeds["exploration"])
-        self.target_noise_rng = self.generator("target_noise")
+        self.target_noise_rng = self.make_generator("target_noise")
 
     def critic_loss(self, b: Batch) -> tuple[torch.Tensor, dict]:
-        """Eq. (2): (1/N) sum_t [y_t - Q_i(s_t, a_t)]^2 for each critic i, with
-        y = r + gamma (1 - d) min_j Q_bar_j(s', a'), a' = mu_bar(s') (+ TD3's clipped noise)."""
+        """Eq. (2), (1/N) sum_t [y_t - Q_i(s_t, a_t)]^2, summed over the critics i, with
+        y = r + gamma (1 - d) min_j Q_bar_j(s', a_tilde), a_tilde = mu_bar(s') (+ TD3's clipped noise)."""
         cfg = self.config
         with torch.no_grad():
-            next_action = self.actor_target(b.next_obs)
+            mu_bar = self.actor_target(b.next_obs)
             # TD3's target policy smoothing, eps ~ N(0, sigma^2); target_noise = 0 (DDPG, twin DDPG) adds nothing
-            eps = cfg.target_noise * torch.randn(next_action.shape, generator=self.target_noise_rng,
-                                                 device=next_action.device)
-            next_action = (next_action + eps.clamp(-cfg.target_noise_clip, cfg.target_noise_clip)).clamp(-1.0, 1.0)
-            next_q = self.critic_target(b.next_obs, next_action).min(dim=0).values  # one critic: Q_bar itself
+            eps = cfg.target_noise * torch.randn(mu_bar.shape, generator=self.target_noise_rng, device=mu_bar.device)
+            a_tilde = (mu_bar + eps.clamp(-cfg.target_noise_clip, cfg.target_noise_clip)).clamp(-1.0, 1.0)
+            next_q = self.critic_target(b.next_obs, a_tilde).min(dim=0).values  # one critic: Q_bar itself
             y = b.reward + cfg.gamma * (1.0 - b.terminated) * next_q
         q = self.critic(b.obs, b.action)  # (n_critics, N)
         mse = (q - y).pow(2).mean(dim=1)  # eq. (2)'s loss of each critic
+        # logged: the mean over the critics, comparable across algorithms (SAC logs the same)
         return mse.sum(), {"critic_loss": mse.mean().detach(), "q_mean": q.mean().detach()}
 
     def actor_loss(self, b: Batch) -> tuple[torch.Tensor, dict]:

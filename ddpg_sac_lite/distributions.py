@@ -35,7 +35,7 @@ def tanh_log_det_jacobian(u: torch.Tensor) -> torch.Tensor:
 def squashed_gaussian_log_prob(u: torch.Tensor, mean: torch.Tensor,
                                log_std: torch.Tensor,
                                eps: torch.Tensor | None = None) -> torch.Tensor:
-    """log pi(a|s) for a = tanh(u), u ~ N(mean, exp(log_std)): eq. (17)'s first line
+    """log pi(a|s) for a = tanh(u), u ~ N(mean, diag(exp(log_std))^2): eq. (17)'s first line
     (the book's 17a) in its stable form.
 
     A sampler that drew u = mean + sigma eps passes its eps, which it need not recompute.

@@ -25,9 +25,9 @@ class OrnsteinUhlenbeckNoise:
         self.x = np.zeros_like(self.x)
 
     def __call__(self) -> np.ndarray:
-        n = self.rng.standard_normal(self.x.shape)
+        xi = self.rng.standard_normal(self.x.shape)
         self.x = (self.x - self.theta * self.x * self.dt
-                  + self.sigma * np.sqrt(self.dt) * n)
+                  + self.sigma * np.sqrt(self.dt) * xi)
         return self.x
 
     def stationary_variance(self) -> float:

@@ -21,7 +21,7 @@ except ImportError:  # Windows: run directories go unlocked
     fcntl = None
 
 from . import __version__
-from .config import Config, ConfigError
+from .config import Config, ConfigError, resolve_device
 
 RUN_FORMAT = 2
 """config.json's "format": 2 since each random stream is spawned from numpy's SeedSequence. Runs of earlier code
@@ -189,7 +189,7 @@ class RunDir:
                                       "); resume with the run's own settings or choose another --run-dir")
             (self.path / DIVERGED).unlink(missing_ok=True)  # this try may end otherwise
             if self.checkpoint.exists():
-                return read_checkpoint(self.checkpoint, config.device)
+                return read_checkpoint(self.checkpoint, resolve_device(config.device))
             if last_step(self.path) >= config.total_steps:  # finished; its checkpoint was not kept
                 return None
             if last_step(self.path):

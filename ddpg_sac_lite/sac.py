@@ -19,8 +19,8 @@ class SAC(ActorCritic):
         self.target_entropy = -float(act_dim) if config.target_entropy is None else config.target_entropy
         if config.autotune_alpha:
             self.alpha_optimizer = adam([self.log_alpha], config.alpha_lr, 0.0)
-        self.update_rng = self.generator("policy_samples")
-        self.exploration_rng = self.generator("exploration")
+        self.update_rng = self.make_generator("policy_samples")
+        self.exploration_rng = self.make_generator("exploration")
 
     @property
     def alpha(self) -> torch.Tensor:
@@ -39,15 +39,16 @@ class SAC(ActorCritic):
             y = b.reward + cfg.gamma * (1.0 - b.terminated) * next_value
         q = self.critic(b.obs, b.action)  # (n_critics, N)
         mse = (q - y).pow(2).mean(dim=1)  # each critic's mean squared residual; eq. (7) has half of it
+        # logged: the mean over the critics of the residual itself, as the DDPG family logs its loss
         return 0.5 * mse.sum(), {"critic_loss": mse.mean().detach(), "q_mean": q.mean().detach()}
 
     def actor_loss(self, b: Batch) -> tuple[torch.Tensor, dict]:
-        """Eq. (13): (1/N) sum_t [alpha log pi(f(eps; s)|s) - min_i Q_i(s, f(eps; s))], the action
-        reparameterized by eq. (12)."""
+        """Eq. (11) on the batch, (1/N) sum_t [alpha log pi(f(eps; s)|s) - min_i Q_i(s, f(eps; s))], the action
+        reparameterized by eq. (12); its gradient by autograd is eq. (13)."""
         action, log_prob = self.actor.sample(b.obs, self.update_rng)
         min_q = self.critic(b.obs, action).min(dim=0).values
         loss = (self.alpha * log_prob - min_q).mean()
-        # -mean log pi: a one-sample estimate of the policy's entropy H(pi(.|s))
+        # -mean log pi, one sample per state: an estimate of the policy's entropy E_s[H(pi(.|s))]
         return loss, {"actor_loss": loss.detach(), "entropy": -log_prob.detach().mean(), "alpha": self.alpha}
 
     def temperature_loss(self, entropy: torch.Tensor) -> torch.Tensor:

@@ -1,7 +1,8 @@
 """The training loop shared by all four algorithms: warm up, act, step, store, update, evaluate, checkpoint.
 
 Checkpoints are taken at episode ends, so that the environment's only state to save is its random generator; a run
-resumed from one (kill -9 included) writes the same progress rows as one that never stopped.
+resumed from one (kill -9 included) writes the same progress rows as one that never stopped. The last checkpoint,
+at the end of the budget, may fall mid-episode: no run resumes from it.
 """
 from __future__ import annotations
 
@@ -114,7 +115,7 @@ def _train(cfg, device, env, eval_env, run, checkpoint, callback, progress_bar, 
         if loop.step < cfg.total_steps:
             print(f"resuming from step {loop.step}", flush=True)
     elif run is not None and last_step(run.path) >= cfg.total_steps:  # finished, and its checkpoint not kept
-        return load_agent(run.path, cfg.device), load_run(run.path)[1]
+        return load_agent(run.path, str(device)), load_run(run.path)[1]  # the committed actor; its critics untrained
 
     def check_finite(when: str) -> None:
         bad = [k for k, (total, _) in loop.window_sums.items() if not torch.isfinite(total)]
@@ -196,7 +197,7 @@ def _train(cfg, device, env, eval_env, run, checkpoint, callback, progress_bar, 
     if bar is not None:
         bar.close()
     if run is not None and loop.step > start_step:
-        if loop.last_checkpoint_step != loop.step:  # the budget ended mid-episode
+        if loop.last_checkpoint_step != loop.step:  # no checkpoint at the last step yet
             save_checkpoint()
         run.save_actor(loop.step, agent.actor)
     return agent, pd.DataFrame(history, columns=COLUMNS)

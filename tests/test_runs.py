@@ -278,3 +278,15 @@ def test_committed_actor_is_the_trained_actor(tmp_path):
     loaded, step = load_committed_actor(tmp_path)
     assert step == 1000
     assert all(torch.equal(p, q) for p, q in zip(agent.actor.parameters(), loaded.actor.parameters()))
+
+
+def test_a_run_on_device_auto_pauses_and_resumes(tmp_path):
+    # "auto" names no torch device: the checkpoint must be read onto the device it resolves to
+    cfg = make_config("ddpg", "Pendulum-v1", "quick", device="auto", **SMALL)
+    train(cfg, run_dir=tmp_path / "full")
+    train(cfg, run_dir=tmp_path / "part", pause_at=1300)
+    train(cfg, run_dir=tmp_path / "part", resume=True)
+    assert progress(tmp_path / "part").equals(progress(tmp_path / "full"))
+    (tmp_path / "full" / "checkpoint.pt").unlink()  # finished without it: the committed actor comes back
+    _, history = train(cfg, run_dir=tmp_path / "full", resume=True)
+    assert history.equals(pd.read_csv(tmp_path / "full" / "progress.csv"))
