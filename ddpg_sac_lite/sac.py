@@ -39,7 +39,7 @@ class SAC(ActorCritic):
             y = b.reward + cfg.gamma * (1.0 - b.terminated) * next_value
         q = self.critic(b.obs, b.action)  # (n_critics, N)
         mse = (q - y).pow(2).mean(dim=1)  # each critic's mean squared residual; eq. (7) has half of it
-        # logged: the mean over the critics of the residual itself, as the DDPG family logs its loss
+        # logged: the mean over the critics of the squared residual, without eq. (7)'s 1/2, as the DDPG family logs
         return 0.5 * mse.sum(), {"critic_loss": mse.mean().detach(), "q_mean": q.mean().detach()}
 
     def actor_loss(self, b: Batch) -> tuple[torch.Tensor, dict]:
