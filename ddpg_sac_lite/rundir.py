@@ -21,7 +21,7 @@ except ImportError:  # Windows: run directories go unlocked
     fcntl = None
 
 from . import __version__
-from .config import Config, ConfigError, resolve_device
+from .config import Config, ConfigError
 
 RUN_FORMAT = 2
 """config.json's "format": 2 since each random stream is spawned from numpy's SeedSequence. Runs of earlier code
@@ -167,9 +167,9 @@ class RunDir:
             os.close(self._lock)
             self._lock = None
 
-    def open(self, config: Config, resume: bool) -> dict | None:
-        """Start a new run here, or (resume) find the one stored: its checkpoint's payload, or None where it
-        starts from step 0."""
+    def open(self, config: Config, resume: bool, device: torch.device) -> dict | None:
+        """Start a new run here, or (resume) find the one stored: its checkpoint's payload, read onto `device`
+        (config.device resolved), or None where it starts from step 0."""
         if (self.path / "config.json").exists():
             if not resume:
                 raise CheckpointError(f"{self.path} already holds a run; pass --resume to continue it, "
@@ -189,7 +189,7 @@ class RunDir:
                                       "); resume with the run's own settings or choose another --run-dir")
             (self.path / DIVERGED).unlink(missing_ok=True)  # this try may end otherwise
             if self.checkpoint.exists():
-                return read_checkpoint(self.checkpoint, resolve_device(config.device))
+                return read_checkpoint(self.checkpoint, device)
             if last_step(self.path) >= config.total_steps:  # finished; its checkpoint was not kept
                 return None
             if last_step(self.path):

@@ -73,7 +73,7 @@ def train(config: Config, run_dir: str | Path | None = None, resume: bool = Fals
     env, eval_env = make_env(cfg.env_id), make_env(cfg.env_id)  # they fail before anything is written
     run = RunDir(run_dir) if run_dir is not None else None
     try:
-        checkpoint = run.open(cfg, resume) if run is not None else None
+        checkpoint = run.open(cfg, resume, device) if run is not None else None
         with denormals_flushed():
             return _train(cfg, device, env, eval_env, run, checkpoint, callback, progress_bar, pause_at)
     except TrainingDiverged as e:
