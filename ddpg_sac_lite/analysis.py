@@ -11,9 +11,9 @@ from .plotting import group_runs
 from .rundir import DIVERGED, stored_config
 from .stats import difference_ci, mean_ci
 
-RESULTS = "results/walker2d-v4-bf16"
-"""The result set the book reads, relative to the repository root: every algorithm of the paper, several seeds, 1M
-steps. It is replaced by results/walker2d-v4 (the four algorithms, 5 seeds) once those runs have finished."""
+RESULTS = "results/walker2d-v4"
+"""The result set the book reads, relative to the repository root: DDPG, twin DDPG, TD3 and SAC, 5 seeds each, 1M
+steps, trained by `reproduce` with the paper preset."""
 
 
 def load_results(root: str | Path) -> dict[str, list[pd.DataFrame]]:
