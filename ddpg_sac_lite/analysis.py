@@ -63,7 +63,8 @@ def lost_from_best(history: pd.DataFrame, until: int, last: int = FINAL_EVALS) -
     """The share of its best test return that a run has lost by step `until`: 1 - final / best (final_and_best).
     0 for a run that ends at its best; NaN where the best is not positive."""
     final, best = final_and_best(history, until, last)
-    return 1 - final / best if best > 0 else float("nan")
+    # the final window is one of the windows, so final <= best; max() drops the rounding that puts it a hair above
+    return max(0.0, 1 - final / best) if best > 0 else float("nan")
 
 
 def short_of_budget(root: str | Path) -> list[str]:
